@@ -23,6 +23,7 @@ import numpy as np
 from scipy.linalg.lapack import dgesv
 
 from .errors import ConvergenceError, NoEquilibriumError
+from .kkt import kkt_system
 from .model import LagrangianTerms, PointForce, Robot, _check_vector
 
 __all__ = [
@@ -101,6 +102,11 @@ class Equilibrium:
     forces: tuple[PointForce, ...] = field(default=())
     hessian: np.ndarray | None = field(default=None, repr=False)
     constraint_jacobian: np.ndarray | None = field(default=None, repr=False)
+    #: the solver's KKT system at the solution, in tree order (z, big); not an init
+    #: argument, so :func:`dataclasses.replace` drops it
+    _kkt: tuple[np.ndarray, np.ndarray] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
 
     @property
     def x(self) -> np.ndarray:
@@ -258,8 +264,10 @@ def working_mode_violations(robot: Robot, x: np.ndarray) -> tuple[tuple[str, ...
     return _violations(robot, x)
 
 
-def _violations(robot: Robot, x: np.ndarray) -> tuple[tuple[str, ...], np.ndarray]:
-    """:func:`working_mode_violations` for angles already canonical."""
+def _violations(robot: Robot, x) -> tuple[tuple[str, ...], np.ndarray]:
+    """:func:`working_mode_violations` for angles already canonical (array or list)."""
+    if isinstance(x, np.ndarray):
+        x = x.tolist()
     wm = robot.params.working_mode
     (o1, o2), prox, _ = _legs(robot)
     qa, p = x[0:2], x[-2:]
@@ -274,15 +282,15 @@ def _violations(robot: Robot, x: np.ndarray) -> tuple[tuple[str, ...], np.ndarra
         for name, v in (("q13", x[3]), ("q23", x[5])):
             if not wm.qi3[0] < v < wm.qi3[1]:
                 out.append(name)
-    theta = np.empty(2)
+    theta = []
     for i, (o, l1) in enumerate(((o1, prox[0]), (o2, prox[1]))):
         ex, ez = o[0] + l1 * math.cos(qa[i]), o[1] + l1 * math.sin(qa[i])
-        theta[i] = _wrap(math.atan2(p[1] - ez, p[0] - ex) - qa[i])
+        theta.append(_wrap(math.atan2(p[1] - ez, p[0] - ex) - qa[i]))
     if not wm.theta1[0] < theta[0] < wm.theta1[1]:
         out.append("theta1")
     if not wm.theta2[0] < theta[1] < wm.theta2[1]:
         out.append("theta2")
-    return tuple(out), theta
+    return tuple(out), np.array(theta)
 
 
 def kernel_basis(J: np.ndarray) -> np.ndarray:
@@ -349,70 +357,14 @@ def _sym_eigvals(Hz: np.ndarray) -> np.ndarray:
     return np.linalg.eigvalsh(0.5 * (Hz + Hz.T))
 
 
-def _kkt_blocks(robot: Robot, fixed: str):
-    """Index sets of the KKT system (4) for a fixed set ``"qa"`` or ``"p"`` (cached)."""
-    cache = robot.__dict__.setdefault("_kkt_block_cache", {})
-    if fixed not in cache:
-        cache[fixed] = _make_kkt_blocks(robot, fixed)
-    return cache[fixed]
-
-
-def _make_kkt_blocks(robot: Robot, fixed: str):
-    n = robot.n
-    rows = np.arange(2, n)  # h = grad of L w.r.t. qdp
-    if fixed == "qa":
-        unknown, fixed_idx = np.arange(2, n), np.arange(0, 2)
-    elif fixed == "p":
-        unknown, fixed_idx = np.arange(0, n - 2), np.arange(n - 2, n)
-    else:
-        raise ValueError(f"fixed must be 'qa' or 'p', got {fixed!r}")
-    return rows, unknown, fixed_idx, np.ix_(rows, unknown), np.ix_(rows, fixed_idx)
-
-
-def _kkt_matrix(H, J, rows, unknown, ix_ru, out: np.ndarray | None = None) -> np.ndarray:
-    """KKT matrix [[d h/d y, (dphi/dqdp)^T], [dphi/dy, 0]] of Eq. (4), y the unknowns."""
-    nu = unknown.size
-    K = np.zeros((nu + 4, nu + 4)) if out is None else out
-    K[:nu, :nu] = H[ix_ru]
-    K[:nu, nu:] = J[:, rows].T
-    K[nu:, :nu] = J[:, unknown]
-    return K
-
-
-def predict(eq: Equilibrium, robot: Robot, fixed: str, value: np.ndarray):
-    """First-order (kinemato-static) predictor from an equilibrium to a new fixed value.
-
-    Differentiating Eq. (4) at ``eq`` gives ``K dy = -B d(fixed)``; the predicted
-    unknowns ``y + dy`` are the warm start of a continuation step (Sec. 3.1.2).
-
-    Returns
-    -------
-    x, lam : numpy.ndarray
-        Predicted paper coordinates and multipliers.
-    """
-    rows, unknown, fixed_idx, ix_ru, ix_rf = _kkt_blocks(robot, fixed)
-    H, J = eq.hessian, eq.constraint_jacobian
-    x = eq.x
-    delta = np.asarray(value, float) - x[fixed_idx]
-    K = _kkt_matrix(H, J, rows, unknown, ix_ru)
-    B = np.vstack([H[ix_rf], J[:, fixed_idx]])
-    _, _, dy, info = dgesv(K, -(B @ delta))
-    if info != 0:  # singular: no first-order prediction
-        x = x.copy()
-        x[fixed_idx] = value
-        return x, eq.lam.copy()
-    x = x.copy()
-    x[unknown] += dy[: unknown.size]
-    x[fixed_idx] = value
-    return x, eq.lam + dy[unknown.size :]
-
-
 def _tree_blocks(robot: Robot, fixed: str):
-    """Index sets of the KKT system in the solver's tree order (cached).
+    """Index sets of the KKT system (4) in the solver's tree order (cached).
 
-    Returns ``(rows, unknown, ix_ru, fixed_idx, ix_rf, ix_rr)``: the rows of h (the
-    gradient w.r.t. qdp), the unknown and the fixed coordinates, and the index grids of
-    the blocks dh/dy, dh/d(fixed) and dh/dqdp.
+    The full system is ``big = [[H, J^T], [J, 0]]``, ``F = [grad L; phi]`` over
+    ``z = [xt; lam]`` (:mod:`rmin_pin.kkt`). Returns ``(eqs, unknown, ix_K, fixed_idx,
+    ix_B)``: the equations of Eq. (4) (h = grad L w.r.t. qdp, then phi), the unknowns
+    (coordinates, then lam), the index grid of the Newton matrix ``dF/dz``, the fixed
+    coordinates and the grid of ``dF/d(fixed)``.
     """
     cache = robot.__dict__.setdefault("_tree_block_cache", {})
     if fixed not in cache:
@@ -425,77 +377,65 @@ def _tree_blocks(robot: Robot, fixed: str):
             unknown, fixed_idx = np.arange(m), np.array([m, m + 1])
         else:
             raise ValueError(f"fixed must be 'qa' or 'p', got {fixed!r}")
-        cache[fixed] = (
-            rows,
-            unknown,
-            np.ix_(rows, unknown),
-            fixed_idx,
-            np.ix_(rows, fixed_idx),
-            np.ix_(rows, rows),
-        )
+        lam = np.arange(n, n + 4)
+        eqs = np.concatenate([rows, lam])
+        unknown = np.concatenate([unknown, lam])
+        cache[fixed] = (eqs, unknown, np.ix_(eqs, unknown), fixed_idx, np.ix_(eqs, fixed_idx))
     return cache[fixed]
 
 
 class _Solution(NamedTuple):
     """Raw result of :func:`_newton`, in the solver's tree order."""
 
-    xt: np.ndarray
-    lam: np.ndarray
-    grad: np.ndarray
-    hess: np.ndarray
-    phi: np.ndarray
-    jac: np.ndarray
+    z: np.ndarray  #: [xt; lam]
+    big: np.ndarray  #: [[H, J^T], [J, 0]] at z
+    F: np.ndarray  #: [grad L; phi] at z
     iterations: int
     residual: float
+    eig: tuple[float, ...] | None  #: closed-form eigenvalues of Z^T H Z, if available
 
 
-def _newton(robot, xt, lam, fixed, payload, forces, tol, max_iter) -> _Solution:
-    """Newton's method on Eq. (4) in tree order (see :func:`solve_kkt`)."""
-    rows, unknown, ix_ru, _, _, _ = _tree_blocks(robot, fixed)
-    nu = unknown.size
-    evaluate = robot.terms_tree_order
-    xt = np.array(xt, dtype=float)
-    F = np.empty(nu + 4)
-    K = np.zeros((nu + 4, nu + 4))
-    if lam is None:
-        grad, _, _, jac = evaluate(xt, np.zeros(4), payload, forces)
-        Jr = jac[:, rows]
-        lam = np.linalg.solve(Jr @ Jr.T, -(Jr @ grad[rows]))
-    else:
-        lam = np.array(lam, dtype=float)
+def _newton(robot, system, z, fixed, tol, max_iter) -> _Solution:
+    """Newton's method on Eq. (4) in tree order (see :func:`solve_kkt`).
+
+    ``z = [xt; lam]`` is the start (modified in place); ``lam = nan`` asks for the
+    least-squares multipliers at ``xt``. Steps that increase the residual are halved.
+    """
+    eqs, unknown, ix_K, _, _ = _tree_blocks(robot, fixed)
+    n = robot.n
+    big, Fall, evaluate = system.big, system.F, system.evaluate
+    if math.isnan(z[n]):
+        z[n:] = 0.0
+        evaluate(z)
+        rows = eqs[:-4]
+        Jr = big[n:, rows]
+        z[n:] = np.linalg.solve(Jr @ Jr.T, -(Jr @ Fall[rows]))
     prev_norm = math.inf
-    prev: tuple[np.ndarray, np.ndarray] | None = None
-    step_x = step_l = None
+    prev = step = None
     alpha = 1.0
     norm = math.inf
     for it in range(max_iter + 1):
-        grad, hess, phi, jac = evaluate(xt, lam, payload, forces)
-        F[:nu] = grad[rows]
-        F[nu:] = phi
-        norm = float(np.abs(F).max())
+        evaluate(z)
+        F = Fall[eqs]
+        Fl = F.tolist()
+        norm = max(max(Fl), -min(Fl))
         if norm < tol:
-            return _Solution(xt, lam, grad, hess, phi, jac, it, norm)
+            eig = system.reduced_hessian_eigenvalues()
+            return _Solution(z, big.copy(), Fall.copy(), it, norm, eig)
         if it == max_iter or not math.isfinite(norm):
             break
         if norm > prev_norm and prev is not None and alpha > 1e-4:
             # backtrack on the last step
             alpha *= 0.5
-            xt = prev[0].copy()
-            lam = prev[1].copy()
-            xt[unknown] += alpha * step_x
-            lam += alpha * step_l
+            z = prev.copy()
+            z[unknown] -= alpha * step
             continue
-        K[:nu, :nu] = hess[ix_ru]
-        K[:nu, nu:] = jac[:, rows].T
-        K[nu:, :nu] = jac[:, unknown]
-        _, _, d, info = dgesv(K, -F)
+        _, _, step, info = dgesv(big[ix_K], F, overwrite_a=1, overwrite_b=1)
         if info != 0:  # singular KKT matrix: least-squares step
-            d = np.linalg.lstsq(K, -F, rcond=None)[0]
-        prev, prev_norm, alpha = (xt.copy(), lam.copy()), norm, 1.0
-        step_x, step_l = d[:nu], d[nu:]
-        xt[unknown] += step_x
-        lam += step_l
-    x0 = xt[robot._t_of_x]
+            step = np.linalg.lstsq(big[ix_K], Fall[eqs], rcond=None)[0]
+        prev, prev_norm, alpha = z.copy(), norm, 1.0
+        z[unknown] -= step
+    x0 = z[:n][robot._t_of_x]
     raise ConvergenceError(
         f"{robot.name}: Newton on the geometrico-static KKT system did not converge near "
         f"x = {np.round(x0, 6).tolist()} ({fixed} fixed; "
@@ -515,8 +455,8 @@ def solve_kkt(
 ) -> tuple[np.ndarray, np.ndarray, LagrangianTerms, int, float]:
     """Newton's method on the KKT system (4) with ``qa`` or ``p`` fixed.
 
-    The iteration runs in the model's tree order (:meth:`Robot.terms_tree_order`);
-    inputs and outputs are in paper coordinates.
+    The iteration runs in the model's tree order (:mod:`rmin_pin.kkt`); inputs and
+    outputs are in paper coordinates.
 
     Parameters
     ----------
@@ -539,91 +479,170 @@ def solve_kkt(
         If the residual does not fall below ``tol`` within ``max_iter`` iterations.
     """
     _tree_blocks(robot, fixed)  # validates `fixed`
-    xt = np.asarray(x0, dtype=float)[robot._x_of_t]
-    sol = _newton(robot, xt, lam0, fixed, payload, forces, tol, max_iter)
-    t = robot._t_of_x
+    z = np.full(robot.n + 4, math.nan)
+    z[: robot.n] = np.asarray(x0, dtype=float)[robot._x_of_t]
+    if lam0 is not None:
+        z[robot.n :] = lam0
+    sol = _newton(robot, kkt_system(robot, payload, forces), z, fixed, tol, max_iter)
+    n, t = robot.n, robot._t_of_x
     terms = LagrangianTerms(
-        gradient=sol.grad[t],
-        hessian=sol.hess[robot._ix_t_of_x],
-        phi=sol.phi,
-        jacobian=sol.jac[:, t],
+        gradient=sol.F[:n][t],
+        hessian=sol.big[:n, :n][robot._ix_t_of_x],
+        phi=sol.F[n:].copy(),
+        jacobian=sol.big[n:, :n][:, t],
     )
-    return sol.xt[t], sol.lam, terms, sol.iterations, sol.residual
+    return sol.z[:n][t], sol.z[n:].copy(), terms, sol.iterations, sol.residual
+
+
+def _canonical_list(robot: Robot, x: list[float]) -> None:
+    """:func:`canonical_angles` in place on a list of paper coordinates."""
+    wm = robot.params.working_mode
+    two_pi = 2 * math.pi
+    for k, lo in ((0, wm.q11[0]), (1, wm.q21[0])):
+        if not lo <= x[k] < lo + two_pi:
+            x[k] = lo + (x[k] - lo) % two_pi
+    for k in range(2, 2 + robot.nd):
+        if not -math.pi <= x[k] < math.pi:
+            x[k] = (x[k] + math.pi) % two_pi - math.pi
+
+
+def _paper_grids(robot: Robot):
+    """Index grids taking H and J in paper order out of the tree-order ``big`` (cached)."""
+    cache = robot.__dict__
+    if "_paper_grids" not in cache:
+        n, t = robot.n, robot._t_of_x
+        rows, _, _, _, _ = _tree_blocks(robot, "qa")
+        rows = rows[:-4]
+        cache["_paper_grids"] = (
+            np.ix_(t, t),
+            np.ix_(np.arange(n, n + 4), t),
+            np.ix_(rows, rows),
+            np.ix_(np.arange(n, n + 4), rows),
+        )
+    return cache["_paper_grids"]
 
 
 def _equilibrium(robot: Robot, sol: _Solution, payload, forces) -> Equilibrium:
     """Build the :class:`Equilibrium` of a converged Newton solution (tree order)."""
-    x = canonical_angles(robot, sol.xt[robot._t_of_x])
-    rows, _, _, _, _, ix_rr = _tree_blocks(robot, "qa")
+    n, k = robot.n, robot.n_per_leg
+    zl = sol.z.tolist()
+    xl = [zl[i] for i in robot._t_of_x.tolist()]
+    _canonical_list(robot, xl)
+    x = np.array(xl)
+    ix_H, ix_J, ix_rr, ix_Jr = _paper_grids(robot)
+    big = sol.big
     # in tree order the qdp block is [q12, q13, q22, q23, x, z] (or [q12, q22, x, z]),
     # the paper's order: Eqs. (5)-(6) directly on it
-    eig = reduced_hessian_eigenvalues(sol.hess[ix_rr], sol.jac[:, rows], robot.underactuated)
-    scale = max(1.0, float(np.abs(sol.hess).max()))
-    stable = bool(eig.size == 0 or eig.min() > 1e-10 * scale)
-    violations, theta = _violations(robot, x)
-    k = robot.n_per_leg
-    return Equilibrium(
+    if sol.eig is not None:
+        eigl = list(sol.eig)
+        eig = np.array(eigl)
+    else:
+        eig = reduced_hessian_eigenvalues(big[ix_rr], big[ix_Jr], robot.underactuated)
+        eigl = eig.tolist()
+    stable = not eigl or min(eigl) > 1e-10 * max(1.0, max(map(abs, eigl)))
+    violations, theta = _violations(robot, xl)
+    ql = [xl[j] for j in robot._x_of_t[: robot._m_legs].tolist()]
+    if robot.underactuated:
+        px, pz = xl[-2], xl[-1]
+        ql += [math.atan2(pz, px), math.hypot(px, pz)]
+    Fl = sol.F.tolist()
+    eq = Equilibrium(
         robot=robot.name,
         qa=x[0:2],
         qd=x[2 : 2 + robot.nd],
         p=x[-2:],
-        lam=sol.lam,
-        motor_torques=sol.grad[[0, k]],
+        lam=sol.z[n:],
+        motor_torques=np.array([Fl[0], Fl[k]]),
         stable=stable,
         reduced_hessian_eigenvalues=eig,
-        q=robot.tree_configuration(x),
+        q=np.array(ql),
         theta=theta,
         violations=violations,
         iterations=sol.iterations,
         residual=sol.residual,
         payload=payload,
         forces=tuple(forces),
-        hessian=sol.hess[robot._ix_t_of_x],
-        constraint_jacobian=sol.jac[:, robot._t_of_x],
+        hessian=big[ix_H],
+        constraint_jacobian=big[ix_J],
     )
+    object.__setattr__(eq, "_kkt", (sol.z, big))
+    return eq
 
 
-def _predict_tree(eq: Equilibrium, robot: Robot, fixed: str, value: np.ndarray):
-    """:func:`predict` in the solver's tree order: returns ``(xt, lam)``."""
-    rows, unknown, ix_ru, fixed_idx, ix_rf, _ = _tree_blocks(robot, fixed)
-    order = robot._x_of_t
-    H = eq.hessian[robot._ix_x_of_t]
-    J = eq.constraint_jacobian[:, order]
-    xt = np.concatenate([eq.qa, eq.qd, eq.p])[order]
-    nu = unknown.size
-    K = np.zeros((nu + 4, nu + 4))
-    K[:nu, :nu] = H[ix_ru]
-    K[:nu, nu:] = J[:, rows].T
-    K[nu:, :nu] = J[:, unknown]
-    delta = value - xt[fixed_idx]
-    rhs = -(np.concatenate([H[ix_rf] @ delta, J[:, fixed_idx] @ delta]))
-    _, _, dy, info = dgesv(K, rhs)
-    xt[fixed_idx] = value
-    if info != 0:  # singular: no first-order prediction
-        return xt, eq.lam.copy()
-    xt[unknown] += dy[:nu]
-    return xt, eq.lam + dy[nu:]
+def _kkt_of(eq: Equilibrium, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """``(z, big)`` of an equilibrium in tree order: the solver's, or rebuilt."""
+    if eq._kkt is not None:
+        return eq._kkt
+    n, order = robot.n, robot._x_of_t
+    z = np.concatenate([eq.qa, eq.qd, eq.p, eq.lam])
+    z[:n] = z[:n][order]
+    big = np.zeros((n + 4, n + 4))
+    big[:n, :n] = eq.hessian[robot._ix_x_of_t]
+    big[n:, :n] = eq.constraint_jacobian[:, order]
+    big[:n, n:] = big[n:, :n].T
+    return z, big
 
 
-def _start(robot: Robot, guess, fixed: str, value: np.ndarray):
-    """Initial point of Newton in tree order: working-mode guess, raw x, or a predictor."""
+def _predict_tree(eq: Equilibrium, robot: Robot, fixed: str, value: np.ndarray) -> np.ndarray:
+    """First-order predictor in tree order: ``z = [xt; lam]`` at the new fixed value.
+
+    Differentiating Eq. (4) at ``eq`` gives ``K dz = -B d(fixed)`` (K the Newton matrix,
+    B = dF/d(fixed)); if K is singular the unknowns are kept.
+    """
+    _, unknown, ix_K, fixed_idx, ix_B = _tree_blocks(robot, fixed)
+    z0, big = _kkt_of(eq, robot)
+    z = z0.copy()
+    delta = value - z[fixed_idx]
+    z[fixed_idx] = value
+    _, _, dz, info = dgesv(big[ix_K], big[ix_B] @ delta, overwrite_a=1, overwrite_b=1)
+    if info == 0:
+        z[unknown] -= dz
+    return z
+
+
+def predict(eq: Equilibrium, robot: Robot, fixed: str, value: np.ndarray):
+    """First-order (kinemato-static) predictor from an equilibrium to a new fixed value.
+
+    Differentiating Eq. (4) at ``eq`` gives ``K dy = -B d(fixed)``; the predicted
+    unknowns ``y + dy`` are the warm start of a continuation step (Sec. 3.1.2).
+
+    Returns
+    -------
+    x, lam : numpy.ndarray
+        Predicted paper coordinates and multipliers.
+    """
+    z = _predict_tree(eq, robot, fixed, np.asarray(value, dtype=float))
+    n = robot.n
+    return z[:n][robot._t_of_x], z[n:]
+
+
+def _start(robot: Robot, guess, fixed: str, value: np.ndarray) -> np.ndarray:
+    """Initial ``z = [xt; lam]`` of Newton: working-mode guess, raw x, or a predictor.
+
+    ``lam = nan`` asks :func:`_newton` for the least-squares multipliers.
+    """
+    n = robot.n
+    z = np.full(n + 4, math.nan)
     if guess is None or not robot.underactuated:
         # the five-bar's closed form is exact: no need of a guess
         key = "qa" if fixed == "qa" else "p"
-        return fivebar_like_guess(robot, **{key: value})[robot._x_of_t], None
+        z[:n] = fivebar_like_guess(robot, **{key: value})[robot._x_of_t]
+        return z
     if isinstance(guess, Equilibrium):
         if guess.robot != robot.name:
             raise ValueError(f"guess is an equilibrium of {guess.robot!r}, not of {robot.name!r}")
         if guess.hessian is not None:
             return _predict_tree(guess, robot, fixed, value)
-        x0, lam0 = guess.x, guess.lam
+        x0 = guess.x
+        z[n:] = guess.lam
     else:
-        x0, lam0 = _check_vector("guess", guess, robot.n).copy(), None
+        x0 = _check_vector("guess", guess, robot.n).copy()
     if fixed == "qa":
         x0[0:2] = value
     else:
         x0[-2:] = value
-    return x0[robot._x_of_t], lam0
+    z[:n] = x0[robot._x_of_t]
+    return z
 
 
 def _check_forces(payload: float, forces) -> tuple[PointForce, ...]:
@@ -694,8 +713,8 @@ def forward_geometrico_static(
     """
     qa = _check_vector("qa", qa, 2)
     forces = _check_forces(payload, forces)
-    xt, glam = _start(robot, guess, "qa", qa)
-    sol = _newton(robot, xt, glam, "qa", payload, forces, tol, max_iter)
+    z = _start(robot, guess, "qa", qa)
+    sol = _newton(robot, kkt_system(robot, payload, forces), z, "qa", tol, max_iter)
     return _finish(robot, sol, payload, forces, check_working_mode, "qa", qa)
 
 
@@ -716,6 +735,6 @@ def inverse_geometrico_static(
     """
     p = _check_vector("p", p, 2)
     forces = _check_forces(payload, forces)
-    xt, glam = _start(robot, guess, "p", p)
-    sol = _newton(robot, xt, glam, "p", payload, forces, tol, max_iter)
+    z = _start(robot, guess, "p", p)
+    sol = _newton(robot, kkt_system(robot, payload, forces), z, "p", tol, max_iter)
     return _finish(robot, sol, payload, forces, check_working_mode, "p", p)
