@@ -112,7 +112,6 @@ class PlanarKKT:
         same[:k, :k] = 1.0
         same[k:m, k:m] = 1.0
         self._w_block = same * w[None, :]
-        self._u = np.zeros((nq, 1))
         self.big = np.zeros((n + 4, n + 4))
         big = self.big
         big[m, n] = big[m, n + 2] = -1.0  # dphi_x / dx
@@ -120,12 +119,23 @@ class PlanarKKT:
         big[n:, m:n] = big[m:n, n:].T
         # views of the blocks written at each evaluation
         self._H_tree = big[:nq, :nq]  # leg blocks (and, for R-Min, the bar block)
+        self._J_tree = big[n:, :nq]  # closure Jacobian over the tree's columns
         self._H_bar = big[m:n, m:n]
         self._L = big[n:, :m]
         self._L1 = big[n : n + 2, :k]
         self._L2 = big[n + 2 :, k:m]
         self._LT = big[:m, n:]
         self._tips: tuple[list[float], ...] = ()
+        # flat indices of the tip Jacobians [X1, Z1, X2, Z2] in J, then in J^T
+        w_ = n + 4
+        rc = [(n, j) for j in range(k)] + [(n + 1, j) for j in range(k)]
+        rc += [(n + 2, j) for j in range(k, m)] + [(n + 3, j) for j in range(k, m)]
+        self._flat_L = np.array([r * w_ + c for r, c in rc] + [c * w_ + r for r, c in rc])
+        self._q = np.zeros(self.model.nq)
+        # 2 x 2 blocks of H at (1, 1), (4, 4), (6, 6): R-Min's distal joints and p
+        corners = np.array([0, 1, w_, w_ + 1])
+        self._flat_blocks = np.array([i * w_ + i + corners for i in (1, 4, 6)])
+        self._layout = (k, m, n, *axes, self._o1, self._o2, self._v1, self._v2)
         self.F = np.zeros(n + 4)
 
     def evaluate(self, z: np.ndarray) -> None:
@@ -138,33 +148,32 @@ class PlanarKKT:
         is put back here. The preload spring (Eq. A7) and the polar map of the bar
         ``(q4, rho) -> (x, z)`` (Appendix A) are differentiated by hand.
         """
-        k, m, n = self.k, self.m, self.n
+        k, m, n, a1, a2, o1, o2, v1, v2 = self._layout
         zl = z.tolist()
         px, pz = zl[m], zl[m + 1]
         l0, l1, l2, l3 = zl[n:]
-        a1, a2 = self.axes
         phi1, phi2 = a1 * sum(zl[:k]), a2 * sum(zl[k:m])
         c1, s1 = math.cos(phi1), math.sin(phi1)
         c2, s2 = math.cos(phi2), math.sin(phi2)
+        q = self._q
         if self.underactuated:
             r2 = px * px + pz * pz
             r = math.sqrt(r2)
-            q = np.array(zl[:m] + [math.atan2(pz, px), r])
+            q[:] = zl[:m] + [math.atan2(pz, px), r]
         else:
-            q = np.array(zl[:m])
+            q[:] = zl[:m]
         # forces on the tips in the tip joint frames, R = Ry(phi): f = -R^T lam_i,
         # moment (o, 0, 0) x f
-        o1, o2 = self._o1, self._o2
         f1x, f1z = s1 * l1 - c1 * l0, -(s1 * l0 + c1 * l1)
         f2x, f2z = s2 * l3 - c2 * l2, -(s2 * l2 + c2 * l3)
         self._f1[:] = (f1x, 0.0, f1z, 0.0, -o1 * f1z, 0.0)
         self._f2[:] = (f2x, 0.0, f2z, 0.0, -o2 * f2z, 0.0)
-        dtau = pin.computeStaticTorqueDerivatives(self.model, self.data, q, self._fext)
-        tau = self.data.tau.tolist()
-        J0, _, J2 = self.data.J[:3].tolist()
+        data = self.data
+        dtau = pin.computeStaticTorqueDerivatives(self.model, data, q, self._fext)
+        tau = data.tau.tolist()
+        J0, _, J2 = data.J[:3].tolist()
         # tip joint origins from the world Jacobian (linear part O x omega, omega = a e_y),
         # then the tips: O + o (cos phi, -sin phi) in (x, z)
-        v1, v2 = self._v1, self._v2
         C1x, C1z = J2[v1] / a1 + o1 * c1, -J0[v1] / a1 - o1 * s1
         C2x, C2z = J2[v2] / a2 + o2 * c2, -J0[v2] / a2 - o2 * s2
         # tip Jacobians: v_c = v_O + omega x c
@@ -174,14 +183,12 @@ class PlanarKKT:
         X2 = [v + b2x for v in J0[k:m]]
         Z2 = [v - b2z for v in J2[k:m]]
         self._tips = (X1, Z1, X2, Z2)
-        self._L1[:] = (X1, Z1)
-        self._L2[:] = (X2, Z2)
-        self._LT[:] = self._L.T
-        # leg blocks of H: Pinocchio's derivative + J_c^T (w x omega) = u_a a_b per leg
-        self._u[:m, 0] = [l0 * z_ - l1 * x_ for x_, z_ in zip(X1, Z1, strict=True)] + [
-            l2 * z_ - l3 * x_ for x_, z_ in zip(X2, Z2, strict=True)
-        ]
-        np.add(dtau, self._u * self._w_block, out=self._H_tree)
+        tips = X1 + Z1 + X2 + Z2
+        self.big.flat[self._flat_L] = tips + tips  # J and J^T
+        # leg blocks of H: Pinocchio's derivative + J_c^T (w x omega) = u_a a_b per leg,
+        # u = l_x Z - l_z X on each leg (w_block is symmetric and zero off the legs)
+        u = np.dot((-l1, l0, -l3, l2), self._J_tree)
+        np.add(dtau, (self._w_block * u).T, out=self._H_tree)
         g = tau[:m]
         if self.underactuated:
             kt, l4, lf = self._spring
@@ -206,7 +213,6 @@ class PlanarKKT:
         g += [gx, gz + self.payload * GRAVITY, C1x - px, C1z - pz, C2x - px, C2z - pz]
         self.F[:] = g
 
-
     def reduced_hessian_eigenvalues(self) -> tuple[float, float] | None:
         """Eigenvalues of ``Z^T H Z`` (Eqs. 5-6) at the last evaluation, in closed form.
 
@@ -220,17 +226,18 @@ class PlanarKKT:
         if not self.underactuated or self.k != 3:
             return None
         X1, Z1, X2, Z2 = self._tips
-        H = self.big[: self.n, : self.n].tolist()
-        h11, h12, h22 = H[6][6], 0.5 * (H[6][7] + H[7][6]), H[7][7]
+        # the 2 x 2 blocks of leg 1's and leg 2's distal joints and of p
+        b1, b2, bp = self.big.take(self._flat_blocks).tolist()
+        h11, h12, h22 = bp[0], 0.5 * (bp[1] + bp[2]), bp[3]
         g11, g12, g22 = 1.0, 0.0, 1.0
-        for (X, Z), i in (((X1, Z1), 1), ((X2, Z2), 4)):
+        for X, Z, e in ((X1, Z1, b1), (X2, Z2, b2)):
             a, b, c, d = X[1], X[2], Z[1], Z[2]
             det = a * d - b * c
             if abs(det) < 1e-9:  # [m^2]: distal links aligned
                 return None
             # B = A^-1, then B^T H_i B and B^T B
             p, q, r, s = d / det, -b / det, -c / det, a / det
-            e11, e12, e22 = H[i][i], 0.5 * (H[i][i + 1] + H[i + 1][i]), H[i + 1][i + 1]
+            e11, e12, e22 = e[0], 0.5 * (e[1] + e[2]), e[3]
             u1, u2 = e11 * p + e12 * r, e12 * p + e22 * r  # H_i B, first column
             w1, w2 = e11 * q + e12 * s, e12 * q + e22 * s  # second column
             h11 += p * u1 + r * u2

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from operator import itemgetter
 from typing import NamedTuple
 
 import numpy as np
@@ -236,17 +237,35 @@ def canonical_angles(robot: Robot, x: np.ndarray) -> np.ndarray:
     inequalities (11)-(12) (so that, e.g., q11 = -3.47 rad stays inside (11) instead of
     becoming +2.82 rad), passive angles in ``[-pi, pi)``.
     """
-    x = np.array(x, dtype=float)
-    wm = robot.params.working_mode
-    two_pi = 2 * math.pi
-    vals = x.tolist()
-    for k, lo in ((0, wm.q11[0]), (1, wm.q21[0])):
-        if not lo <= vals[k] < lo + two_pi:
-            x[k] = lo + (vals[k] - lo) % two_pi
+    xl = np.asarray(x, dtype=float).tolist()
+    _canonical_list(robot, xl)
+    return np.array(xl)
+
+
+def _mode_constants(robot: Robot) -> tuple[float, ...]:
+    """Bounds of (11)-(16) and the leg geometry as one flat tuple (cached)."""
+    cache = robot.__dict__
+    if "_mode_constants" not in cache:
+        wm = robot.params.working_mode
+        (o1, o2), prox, _ = _legs(robot)
+        cache["_mode_constants"] = (
+            *wm.q11, *wm.q21, wm.z_max, *wm.qi3, *wm.theta1, *wm.theta2,
+            *o1, *o2, *prox,
+        )  # fmt: skip
+    return cache["_mode_constants"]
+
+
+def _canonical_list(robot: Robot, x: list[float]) -> None:
+    """:func:`canonical_angles` in place on a list of paper coordinates."""
+    lo1, _, lo2 = _mode_constants(robot)[:3]
+    two_pi, pi = 2 * math.pi, math.pi
+    if not lo1 <= x[0] < lo1 + two_pi:
+        x[0] = lo1 + (x[0] - lo1) % two_pi
+    if not lo2 <= x[1] < lo2 + two_pi:
+        x[1] = lo2 + (x[1] - lo2) % two_pi
     for k in range(2, 2 + robot.nd):
-        if not -math.pi <= vals[k] < math.pi:
-            x[k] = (vals[k] + math.pi) % two_pi - math.pi
-    return x
+        if not -pi <= x[k] < pi:
+            x[k] = (x[k] + pi) % two_pi - pi
 
 
 def working_mode_violations(robot: Robot, x: np.ndarray) -> tuple[tuple[str, ...], np.ndarray]:
@@ -260,37 +279,43 @@ def working_mode_violations(robot: Robot, x: np.ndarray) -> tuple[tuple[str, ...
     theta : numpy.ndarray
         [theta_1, theta_2] [rad].
     """
-    x = canonical_angles(robot, x)
-    return _violations(robot, x)
+    xl = np.asarray(x, dtype=float).tolist()
+    _canonical_list(robot, xl)
+    out, theta = _violations_list(robot, xl)
+    return out, np.array(theta)
 
 
 def _violations(robot: Robot, x) -> tuple[tuple[str, ...], np.ndarray]:
     """:func:`working_mode_violations` for angles already canonical (array or list)."""
-    if isinstance(x, np.ndarray):
-        x = x.tolist()
-    wm = robot.params.working_mode
-    (o1, o2), prox, _ = _legs(robot)
-    qa, p = x[0:2], x[-2:]
+    out, theta = _violations_list(robot, x.tolist() if isinstance(x, np.ndarray) else x)
+    return out, np.array(theta)
+
+
+def _violations_list(robot: Robot, x: list[float]) -> tuple[tuple[str, ...], list[float]]:
+    """:func:`_violations` on a list of canonical paper coordinates, theta as a list."""
+    (lo11, hi11, lo21, hi21, z_max, lo3, hi3, lo_t1, hi_t1, lo_t2, hi_t2,
+     o1x, o1z, o2x, o2z, l11, l21) = _mode_constants(robot)  # fmt: skip
+    q11, q21 = x[0], x[1]
+    px, pz = x[-2], x[-1]
+    t1 = _wrap(math.atan2(pz - o1z - l11 * math.sin(q11), px - o1x - l11 * math.cos(q11)) - q11)
+    t2 = _wrap(math.atan2(pz - o2z - l21 * math.sin(q21), px - o2x - l21 * math.cos(q21)) - q21)
     out = []
-    if not wm.q11[0] < qa[0] < wm.q11[1]:
+    if not lo11 < q11 < hi11:
         out.append("q11")
-    if not wm.q21[0] < qa[1] < wm.q21[1]:
+    if not lo21 < q21 < hi21:
         out.append("q21")
-    if not p[1] < wm.z_max:
+    if not pz < z_max:
         out.append("z")
     if robot.underactuated:
-        for name, v in (("q13", x[3]), ("q23", x[5])):
-            if not wm.qi3[0] < v < wm.qi3[1]:
-                out.append(name)
-    theta = []
-    for i, (o, l1) in enumerate(((o1, prox[0]), (o2, prox[1]))):
-        ex, ez = o[0] + l1 * math.cos(qa[i]), o[1] + l1 * math.sin(qa[i])
-        theta.append(_wrap(math.atan2(p[1] - ez, p[0] - ex) - qa[i]))
-    if not wm.theta1[0] < theta[0] < wm.theta1[1]:
+        if not lo3 < x[3] < hi3:
+            out.append("q13")
+        if not lo3 < x[5] < hi3:
+            out.append("q23")
+    if not lo_t1 < t1 < hi_t1:
         out.append("theta1")
-    if not wm.theta2[0] < theta[1] < wm.theta2[1]:
+    if not lo_t2 < t2 < hi_t2:
         out.append("theta2")
-    return tuple(out), np.array(theta)
+    return tuple(out), [t1, t2]
 
 
 def kernel_basis(J: np.ndarray) -> np.ndarray:
@@ -357,15 +382,27 @@ def _sym_eigvals(Hz: np.ndarray) -> np.ndarray:
     return np.linalg.eigvalsh(0.5 * (Hz + Hz.T))
 
 
-def _tree_blocks(robot: Robot, fixed: str):
-    """Index sets of the KKT system (4) in the solver's tree order (cached).
+class _Layout(NamedTuple):
+    """Index sets of the KKT system (4) in the solver's tree order, for one fixed set.
 
     The full system is ``big = [[H, J^T], [J, 0]]``, ``F = [grad L; phi]`` over
-    ``z = [xt; lam]`` (:mod:`rmin_pin.kkt`). Returns ``(eqs, unknown, ix_K, fixed_idx,
-    ix_B)``: the equations of Eq. (4) (h = grad L w.r.t. qdp, then phi), the unknowns
-    (coordinates, then lam), the index grid of the Newton matrix ``dF/dz``, the fixed
-    coordinates and the grid of ``dF/d(fixed)``.
+    ``z = [xt; lam]`` (:mod:`rmin_pin.kkt`). Two-dimensional ``*_flat`` arrays are flat
+    indices into ``big`` (``big.take(K_flat)`` is the Newton matrix).
     """
+
+    eqs: np.ndarray  #: equations of Eq. (4): h = grad L w.r.t. qdp, then phi
+    unknown: np.ndarray  #: unknowns: coordinates, then lam
+    K_flat: np.ndarray  #: Newton matrix dF/dz (eqs x unknown)
+    fixed: np.ndarray  #: fixed coordinates
+    B_flat: np.ndarray  #: dF/d(fixed) (eqs x fixed)
+
+
+def _flat(rows, cols, width: int) -> np.ndarray:
+    return np.asarray(rows)[:, None] * width + np.asarray(cols)[None, :]
+
+
+def _tree_blocks(robot: Robot, fixed: str) -> _Layout:
+    """The :class:`_Layout` of the forward (``"qa"``) or inverse (``"p"``) model (cached)."""
     cache = robot.__dict__.setdefault("_tree_block_cache", {})
     if fixed not in cache:
         m, n, k = robot._m_legs, robot.n, robot.n_per_leg
@@ -380,7 +417,10 @@ def _tree_blocks(robot: Robot, fixed: str):
         lam = np.arange(n, n + 4)
         eqs = np.concatenate([rows, lam])
         unknown = np.concatenate([unknown, lam])
-        cache[fixed] = (eqs, unknown, np.ix_(eqs, unknown), fixed_idx, np.ix_(eqs, fixed_idx))
+        w = n + 4
+        cache[fixed] = _Layout(
+            eqs, unknown, _flat(eqs, unknown, w), fixed_idx, _flat(eqs, fixed_idx, w)
+        )
     return cache[fixed]
 
 
@@ -401,7 +441,7 @@ def _newton(robot, system, z, fixed, tol, max_iter) -> _Solution:
     ``z = [xt; lam]`` is the start (modified in place); ``lam = nan`` asks for the
     least-squares multipliers at ``xt``. Steps that increase the residual are halved.
     """
-    eqs, unknown, ix_K, _, _ = _tree_blocks(robot, fixed)
+    eqs, unknown, K_flat, _, _ = _tree_blocks(robot, fixed)
     n = robot.n
     big, Fall, evaluate = system.big, system.F, system.evaluate
     if math.isnan(z[n]):
@@ -416,7 +456,7 @@ def _newton(robot, system, z, fixed, tol, max_iter) -> _Solution:
     norm = math.inf
     for it in range(max_iter + 1):
         evaluate(z)
-        F = Fall[eqs]
+        F = Fall.take(eqs)
         Fl = F.tolist()
         norm = max(max(Fl), -min(Fl))
         if norm < tol:
@@ -430,9 +470,9 @@ def _newton(robot, system, z, fixed, tol, max_iter) -> _Solution:
             z = prev.copy()
             z[unknown] -= alpha * step
             continue
-        _, _, step, info = dgesv(big[ix_K], F, overwrite_a=1, overwrite_b=1)
+        _, _, step, info = dgesv(big.take(K_flat), F, overwrite_a=1, overwrite_b=1)
         if info != 0:  # singular KKT matrix: least-squares step
-            step = np.linalg.lstsq(big[ix_K], Fall[eqs], rcond=None)[0]
+            step = np.linalg.lstsq(big.take(K_flat), Fall.take(eqs), rcond=None)[0]
         prev, prev_norm, alpha = z.copy(), norm, 1.0
         z[unknown] -= step
     x0 = z[:n][robot._t_of_x]
@@ -485,85 +525,80 @@ def solve_kkt(
         z[robot.n :] = lam0
     sol = _newton(robot, kkt_system(robot, payload, forces), z, fixed, tol, max_iter)
     n, t = robot.n, robot._t_of_x
+    H_flat, J_flat = _paper_layout(robot)[:2]
     terms = LagrangianTerms(
         gradient=sol.F[:n][t],
-        hessian=sol.big[:n, :n][robot._ix_t_of_x],
+        hessian=sol.big.take(H_flat),
         phi=sol.F[n:].copy(),
-        jacobian=sol.big[n:, :n][:, t],
+        jacobian=sol.big.take(J_flat),
     )
     return sol.z[:n][t], sol.z[n:].copy(), terms, sol.iterations, sol.residual
 
 
-def _canonical_list(robot: Robot, x: list[float]) -> None:
-    """:func:`canonical_angles` in place on a list of paper coordinates."""
-    wm = robot.params.working_mode
-    two_pi = 2 * math.pi
-    for k, lo in ((0, wm.q11[0]), (1, wm.q21[0])):
-        if not lo <= x[k] < lo + two_pi:
-            x[k] = lo + (x[k] - lo) % two_pi
-    for k in range(2, 2 + robot.nd):
-        if not -math.pi <= x[k] < math.pi:
-            x[k] = (x[k] + math.pi) % two_pi - math.pi
-
-
-def _paper_grids(robot: Robot):
-    """Index grids taking H and J in paper order out of the tree-order ``big`` (cached)."""
+def _paper_layout(robot: Robot):
+    """Flat indices of H, J (paper order) and of the qdp blocks in ``big``, and the
+    permutations between tree and paper order as item getters (cached)."""
     cache = robot.__dict__
-    if "_paper_grids" not in cache:
+    if "_paper_layout" not in cache:
         n, t = robot.n, robot._t_of_x
-        rows, _, _, _, _ = _tree_blocks(robot, "qa")
-        rows = rows[:-4]
-        cache["_paper_grids"] = (
-            np.ix_(t, t),
-            np.ix_(np.arange(n, n + 4), t),
-            np.ix_(rows, rows),
-            np.ix_(np.arange(n, n + 4), rows),
+        rows = _tree_blocks(robot, "qa").eqs[:-4]
+        lam = np.arange(n, n + 4)
+        w = n + 4
+        cache["_paper_layout"] = (
+            _flat(t, t, w),
+            _flat(lam, t, w),
+            _flat(rows, rows, w),
+            _flat(lam, rows, w),
+            itemgetter(*t.tolist()),  # tree list -> paper list
+            itemgetter(*robot._x_of_t[: robot._m_legs].tolist()),  # paper -> tree legs
         )
-    return cache["_paper_grids"]
+    return cache["_paper_layout"]
 
 
 def _equilibrium(robot: Robot, sol: _Solution, payload, forces) -> Equilibrium:
     """Build the :class:`Equilibrium` of a converged Newton solution (tree order)."""
-    n, k = robot.n, robot.n_per_leg
-    zl = sol.z.tolist()
-    xl = [zl[i] for i in robot._t_of_x.tolist()]
-    _canonical_list(robot, xl)
-    x = np.array(xl)
-    ix_H, ix_J, ix_rr, ix_Jr = _paper_grids(robot)
+    n, k, nd = robot.n, robot.n_per_leg, robot.nd
+    H_flat, J_flat, rr_flat, Jr_flat, paper_of_tree, tree_legs_of_paper = _paper_layout(robot)
     big = sol.big
+    zl = sol.z.tolist()
+    xl = list(paper_of_tree(zl))
+    _canonical_list(robot, xl)
     # in tree order the qdp block is [q12, q13, q22, q23, x, z] (or [q12, q22, x, z]),
     # the paper's order: Eqs. (5)-(6) directly on it
     if sol.eig is not None:
         eigl = list(sol.eig)
-        eig = np.array(eigl)
     else:
-        eig = reduced_hessian_eigenvalues(big[ix_rr], big[ix_Jr], robot.underactuated)
-        eigl = eig.tolist()
+        eigl = reduced_hessian_eigenvalues(
+            big.take(rr_flat), big.take(Jr_flat), robot.underactuated
+        ).tolist()
     stable = not eigl or min(eigl) > 1e-10 * max(1.0, max(map(abs, eigl)))
-    violations, theta = _violations(robot, xl)
-    ql = [xl[j] for j in robot._x_of_t[: robot._m_legs].tolist()]
+    violations, theta = _violations_list(robot, xl)
+    ql = list(tree_legs_of_paper(xl))
     if robot.underactuated:
         px, pz = xl[-2], xl[-1]
         ql += [math.atan2(pz, px), math.hypot(px, pz)]
     Fl = sol.F.tolist()
+    # one buffer for the small arrays of the result
+    buf = np.array(xl + ql + [Fl[0], Fl[k]] + theta + eigl)
+    nq, ne = len(ql), len(eigl)
     eq = Equilibrium(
         robot=robot.name,
-        qa=x[0:2],
-        qd=x[2 : 2 + robot.nd],
-        p=x[-2:],
+        qa=buf[0:2],
+        qd=buf[2 : 2 + nd],
+        p=buf[n - 2 : n],
         lam=sol.z[n:],
-        motor_torques=np.array([Fl[0], Fl[k]]),
+        motor_torques=buf[n + nq : n + nq + 2],
         stable=stable,
-        reduced_hessian_eigenvalues=eig,
-        q=np.array(ql),
-        theta=theta,
+        reduced_hessian_eigenvalues=buf[n + nq + 4 : n + nq + 4 + ne],
+        q=buf[n : n + nq],
+        theta=buf[n + nq + 2 : n + nq + 4],
         violations=violations,
         iterations=sol.iterations,
         residual=sol.residual,
         payload=payload,
         forces=tuple(forces),
-        hessian=big[ix_H],
-        constraint_jacobian=big[ix_J],
+        hessian=big.take(H_flat),
+        constraint_jacobian=big.take(J_flat),
     )
     object.__setattr__(eq, "_kkt", (sol.z, big))
     return eq
@@ -589,12 +624,12 @@ def _predict_tree(eq: Equilibrium, robot: Robot, fixed: str, value: np.ndarray) 
     Differentiating Eq. (4) at ``eq`` gives ``K dz = -B d(fixed)`` (K the Newton matrix,
     B = dF/d(fixed)); if K is singular the unknowns are kept.
     """
-    _, unknown, ix_K, fixed_idx, ix_B = _tree_blocks(robot, fixed)
+    _, unknown, K_flat, fixed_idx, B_flat = _tree_blocks(robot, fixed)
     z0, big = _kkt_of(eq, robot)
     z = z0.copy()
-    delta = value - z[fixed_idx]
+    delta = value - z.take(fixed_idx)
     z[fixed_idx] = value
-    _, _, dz, info = dgesv(big[ix_K], big[ix_B] @ delta, overwrite_a=1, overwrite_b=1)
+    _, _, dz, info = dgesv(big.take(K_flat), big.take(B_flat) @ delta, overwrite_a=1, overwrite_b=1)
     if info == 0:
         z[unknown] -= dz
     return z
@@ -621,6 +656,11 @@ def _start(robot: Robot, guess, fixed: str, value: np.ndarray) -> np.ndarray:
 
     ``lam = nan`` asks :func:`_newton` for the least-squares multipliers.
     """
+    if isinstance(guess, Equilibrium) and robot.underactuated:
+        if guess.robot != robot.name:
+            raise ValueError(f"guess is an equilibrium of {guess.robot!r}, not of {robot.name!r}")
+        if guess.hessian is not None:
+            return _predict_tree(guess, robot, fixed, value)
     n = robot.n
     z = np.full(n + 4, math.nan)
     if guess is None or not robot.underactuated:
@@ -629,10 +669,6 @@ def _start(robot: Robot, guess, fixed: str, value: np.ndarray) -> np.ndarray:
         z[:n] = fivebar_like_guess(robot, **{key: value})[robot._x_of_t]
         return z
     if isinstance(guess, Equilibrium):
-        if guess.robot != robot.name:
-            raise ValueError(f"guess is an equilibrium of {guess.robot!r}, not of {robot.name!r}")
-        if guess.hessian is not None:
-            return _predict_tree(guess, robot, fixed, value)
         x0 = guess.x
         z[n:] = guess.lam
     else:
