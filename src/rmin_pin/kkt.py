@@ -103,38 +103,24 @@ class PlanarKKT:
             raise ValueError("PlanarKKT needs the legs as the first two serial chains")
         if self.underactuated:
             self._spring = robot._spring_constants
-        nq = self.model.nq
-        # w_block[a, b] = a_b if joints a and b belong to the same leg (nq x nq: the
-        # preload bar's rows are overwritten by the polar map)
-        w = np.zeros(nq)
-        w[:k], w[k:m] = axes
-        same = np.zeros((nq, nq))
-        same[:k, :k] = 1.0
-        same[k:m, k:m] = 1.0
-        self._w_block = same * w[None, :]
         self.big = np.zeros((n + 4, n + 4))
         big = self.big
         big[m, n] = big[m, n + 2] = -1.0  # dphi_x / dx
         big[m + 1, n + 1] = big[m + 1, n + 3] = -1.0  # dphi_z / dz
         big[n:, m:n] = big[m:n, n:].T
-        # views of the blocks written at each evaluation
-        self._H_tree = big[:nq, :nq]  # leg blocks (and, for R-Min, the bar block)
-        self._J_tree = big[n:, :nq]  # closure Jacobian over the tree's columns
-        self._H_bar = big[m:n, m:n]
-        self._L = big[n:, :m]
-        self._L1 = big[n : n + 2, :k]
-        self._L2 = big[n + 2 :, k:m]
-        self._LT = big[:m, n:]
-        self._tips: tuple[list[float], ...] = ()
-        # flat indices of the tip Jacobians [X1, Z1, X2, Z2] in J, then in J^T
+        self._vals: list[float] = []
         w_ = n + 4
         rc = [(n, j) for j in range(k)] + [(n + 1, j) for j in range(k)]
         rc += [(n + 2, j) for j in range(k, m)] + [(n + 3, j) for j in range(k, m)]
-        self._flat_L = np.array([r * w_ + c for r, c in rc] + [c * w_ + r for r, c in rc])
+        # flat indices written at each evaluation: the tip Jacobians [X1, Z1, X2, Z2] in J
+        # and J^T, the two legs' blocks of H, then (R-Min) the block of p
+        flat = [r * w_ + c for r, c in rc] + [c * w_ + r for r, c in rc]
+        flat += [a * w_ + b for a in range(k) for b in range(k)]
+        flat += [a * w_ + b for a in range(k, m) for b in range(k, m)]
+        if self.underactuated:
+            flat += [m * w_ + m, m * w_ + m + 1, (m + 1) * w_ + m, (m + 1) * w_ + m + 1]
+        self._flat_write = np.array(flat)
         self._q = np.zeros(self.model.nq)
-        # 2 x 2 blocks of H at (1, 1), (4, 4), (6, 6): R-Min's distal joints and p
-        corners = np.array([0, 1, w_, w_ + 1])
-        self._flat_blocks = np.array([i * w_ + i + corners for i in (1, 4, 6)])
         self._layout = (k, m, n, *axes, self._o1, self._o2, self._v1, self._v2)
         self.F = np.zeros(n + 4)
 
@@ -178,23 +164,25 @@ class PlanarKKT:
         C2x, C2z = J2[v2] / a2 + o2 * c2, -J0[v2] / a2 - o2 * s2
         # tip Jacobians: v_c = v_O + omega x c
         b1x, b1z, b2x, b2z = a1 * C1z, a1 * C1x, a2 * C2z, a2 * C2x
-        X1 = [v + b1x for v in J0[:k]]
-        Z1 = [v - b1z for v in J2[:k]]
-        X2 = [v + b2x for v in J0[k:m]]
-        Z2 = [v - b2z for v in J2[k:m]]
-        self._tips = (X1, Z1, X2, Z2)
+        X1 = list(map(b1x.__add__, J0[:k]))
+        Z1 = list(map((-b1z).__add__, J2[:k]))
+        X2 = list(map(b2x.__add__, J0[k:m]))
+        Z2 = list(map((-b2z).__add__, J2[k:m]))
         tips = X1 + Z1 + X2 + Z2
-        self.big.flat[self._flat_L] = tips + tips  # J and J^T
-        # leg blocks of H: Pinocchio's derivative + J_c^T (w x omega) = u_a a_b per leg,
-        # u = l_x Z - l_z X on each leg (w_block is symmetric and zero off the legs)
-        u = np.dot((-l1, l0, -l3, l2), self._J_tree)
-        np.add(dtau, (self._w_block * u).T, out=self._H_tree)
+        vals = tips + tips  # J and J^T
+        # leg blocks of H: Pinocchio's derivative + J_c^T (w x omega), which is
+        # a_i u_a on row a of leg i, u = l_x Z - l_z X (the legs do not couple)
+        d = dtau.tolist()
+        for a in range(k):
+            vals += map((a1 * (l0 * Z1[a] - l1 * X1[a])).__add__, d[a][:k])
+        for a in range(k, m):
+            vals += map((a2 * (l2 * Z2[a - k] - l3 * X2[a - k])).__add__, d[a][k:m])
         g = tau[:m]
         if self.underactuated:
             kt, l4, lf = self._spring
             g4 = tau[m]
             gr = tau[m + 1] - kt * (l4 - r - lf)
-            (h44, h4r), (hr4, hrr) = dtau[m:, m:].tolist()
+            (h44, h4r), (hr4, hrr) = d[m][m:], d[m + 1][m:]
             hrr += kt
             ta, tb, tc, td = -pz / r2, px / r2, px / r, pz / r  # d(q4, rho)/d(x, z)
             u11, u12 = h44 * ta + h4r * tc, h44 * tb + h4r * td
@@ -202,14 +190,18 @@ class PlanarKKT:
             w1, w2 = g4 / (r2 * r2), gr / (r2 * r)
             cross = w1 * (pz * pz - px * px) - w2 * px * pz
             wxz = 2 * w1 * px * pz
-            self._H_bar[:] = (
-                (ta * u11 + tc * u21 + wxz + w2 * pz * pz, ta * u12 + tc * u22 + cross),
-                (tb * u11 + td * u21 + cross, tb * u12 + td * u22 - wxz + w2 * px * px),
+            vals += (
+                ta * u11 + tc * u21 + wxz + w2 * pz * pz,
+                ta * u12 + tc * u22 + cross,
+                tb * u11 + td * u21 + cross,
+                tb * u12 + td * u22 - wxz + w2 * px * px,
             )
             gx = ta * g4 + tc * gr - (l0 + l2)
             gz = tb * g4 + td * gr - (l1 + l3)
         else:
             gx, gz = -(l0 + l2), -(l1 + l3)
+        self.big.flat[self._flat_write] = vals
+        self._vals = vals
         g += [gx, gz + self.payload * GRAVITY, C1x - px, C1z - pz, C2x - px, C2z - pz]
         self.F[:] = g
 
@@ -225,13 +217,14 @@ class PlanarKKT:
         """
         if not self.underactuated or self.k != 3:
             return None
-        X1, Z1, X2, Z2 = self._tips
-        # the 2 x 2 blocks of leg 1's and leg 2's distal joints and of p
-        b1, b2, bp = self.big.take(self._flat_blocks).tolist()
+        # from the values written by the last evaluation: the tip Jacobians, then the
+        # 3 x 3 blocks of H of the legs, then the 2 x 2 block of p
+        v = self._vals
+        A1, A2 = v[1:3] + v[4:6], v[7:9] + v[10:12]  # d tip_i / d(q_i2, q_i3)
+        b1, b2, bp = v[28:30] + v[31:33], v[37:39] + v[40:42], v[42:46]
         h11, h12, h22 = bp[0], 0.5 * (bp[1] + bp[2]), bp[3]
         g11, g12, g22 = 1.0, 0.0, 1.0
-        for X, Z, e in ((X1, Z1, b1), (X2, Z2, b2)):
-            a, b, c, d = X[1], X[2], Z[1], Z[2]
+        for (a, b, c, d), e in ((A1, b1), (A2, b2)):
             det = a * d - b * c
             if abs(det) < 1e-9:  # [m^2]: distal links aligned
                 return None

@@ -585,31 +585,23 @@ class Robot:
 
         See :func:`rmin_pin.statics.forward_geometrico_static`.
         """
-        from .statics import forward_geometrico_static
-
-        return forward_geometrico_static(self, qa, **kwargs)
+        return _statics.forward_geometrico_static(self, qa, **kwargs)
 
     def inverse_geometrico_static(self, p, **kwargs):
         """Inverse geometrico-static model (Eq. 4, p fixed).
 
         See :func:`rmin_pin.statics.inverse_geometrico_static`.
         """
-        from .statics import inverse_geometrico_static
-
-        return inverse_geometrico_static(self, p, **kwargs)
+        return _statics.inverse_geometrico_static(self, p, **kwargs)
 
     # --------------------------------------------- reduced dynamics shortcuts
     def closure(self, qg):
         """Loop closure at position level; see :func:`rmin_pin.dynamics.closure`."""
-        from .dynamics import closure
-
-        return closure(self, qg)
+        return _dynamics.closure(self, qg)
 
     def reduced_dynamics(self, qg, dqg):
         """Reduced dynamic model (Eq. 19); see :func:`rmin_pin.dynamics.reduced_dynamics`."""
-        from .dynamics import reduced_dynamics
-
-        return reduced_dynamics(self, qg, dqg)
+        return _dynamics.reduced_dynamics(self, qg, dqg)
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, nq={self.nq}, closures={len(self.constraint_models)})"
@@ -642,3 +634,8 @@ def load_files(urdf_path: str | Path, sidecar_path: str | Path | None = None) ->
     except (OSError, json.JSONDecodeError) as exc:
         raise ModelError(f"cannot read robot files {urdf_path}, {sidecar_path}: {exc}") from exc
     return Robot(parameters_from_sidecar(sidecar), urdf, sidecar)
+
+
+# the solvers build on Robot: imported last, bound to the shortcuts above
+from . import dynamics as _dynamics  # noqa: E402
+from . import statics as _statics  # noqa: E402
