@@ -238,7 +238,7 @@ def canonical_angles(robot: Robot, x: np.ndarray) -> np.ndarray:
     becoming +2.82 rad), passive angles in ``[-pi, pi)``.
     """
     xl = np.asarray(x, dtype=float).tolist()
-    _canonical_list(robot, xl)
+    _classify(robot, xl)
     return np.array(xl)
 
 
@@ -250,22 +250,49 @@ def _mode_constants(robot: Robot) -> tuple[float, ...]:
         (o1, o2), prox, _ = _legs(robot)
         cache["_mode_constants"] = (
             *wm.q11, *wm.q21, wm.z_max, *wm.qi3, *wm.theta1, *wm.theta2,
-            *o1, *o2, *prox,
+            *o1, *o2, *prox, robot.underactuated, 2 + robot.nd,
         )  # fmt: skip
     return cache["_mode_constants"]
 
 
-def _canonical_list(robot: Robot, x: list[float]) -> None:
-    """:func:`canonical_angles` in place on a list of paper coordinates."""
-    lo1, _, lo2 = _mode_constants(robot)[:3]
+def _classify(robot: Robot, x: list[float]) -> tuple[tuple[str, ...], list[float]]:
+    """Canonical angles (in place on a list of paper coordinates), then the
+    inequalities (11)-(16) they violate and [theta_1, theta_2]."""
+    (lo11, hi11, lo21, hi21, z_max, lo3, hi3, lo_t1, hi_t1, lo_t2, hi_t2,
+     o1x, o1z, o2x, o2z, l11, l21, underactuated, end) = _mode_constants(robot)  # fmt: skip
     two_pi, pi = 2 * math.pi, math.pi
-    if not lo1 <= x[0] < lo1 + two_pi:
-        x[0] = lo1 + (x[0] - lo1) % two_pi
-    if not lo2 <= x[1] < lo2 + two_pi:
-        x[1] = lo2 + (x[1] - lo2) % two_pi
-    for k in range(2, 2 + robot.nd):
+    q11, q21 = x[0], x[1]
+    if not lo11 <= q11 < lo11 + two_pi:
+        x[0] = q11 = lo11 + (q11 - lo11) % two_pi
+    if not lo21 <= q21 < lo21 + two_pi:
+        x[1] = q21 = lo21 + (q21 - lo21) % two_pi
+    for k in range(2, end):
         if not -pi <= x[k] < pi:
             x[k] = (x[k] + pi) % two_pi - pi
+    px, pz = x[-2], x[-1]
+    t1 = math.atan2(pz - o1z - l11 * math.sin(q11), px - o1x - l11 * math.cos(q11)) - q11
+    t2 = math.atan2(pz - o2z - l21 * math.sin(q21), px - o2x - l21 * math.cos(q21)) - q21
+    if not -pi <= t1 < pi:
+        t1 = (t1 + pi) % two_pi - pi
+    if not -pi <= t2 < pi:
+        t2 = (t2 + pi) % two_pi - pi
+    out = []
+    if not lo11 < q11 < hi11:
+        out.append("q11")
+    if not lo21 < q21 < hi21:
+        out.append("q21")
+    if not pz < z_max:
+        out.append("z")
+    if underactuated:
+        if not lo3 < x[3] < hi3:
+            out.append("q13")
+        if not lo3 < x[5] < hi3:
+            out.append("q23")
+    if not lo_t1 < t1 < hi_t1:
+        out.append("theta1")
+    if not lo_t2 < t2 < hi_t2:
+        out.append("theta2")
+    return tuple(out), [t1, t2]
 
 
 def working_mode_violations(robot: Robot, x: np.ndarray) -> tuple[tuple[str, ...], np.ndarray]:
@@ -279,43 +306,8 @@ def working_mode_violations(robot: Robot, x: np.ndarray) -> tuple[tuple[str, ...
     theta : numpy.ndarray
         [theta_1, theta_2] [rad].
     """
-    xl = np.asarray(x, dtype=float).tolist()
-    _canonical_list(robot, xl)
-    out, theta = _violations_list(robot, xl)
+    out, theta = _classify(robot, np.asarray(x, dtype=float).tolist())
     return out, np.array(theta)
-
-
-def _violations(robot: Robot, x) -> tuple[tuple[str, ...], np.ndarray]:
-    """:func:`working_mode_violations` for angles already canonical (array or list)."""
-    out, theta = _violations_list(robot, x.tolist() if isinstance(x, np.ndarray) else x)
-    return out, np.array(theta)
-
-
-def _violations_list(robot: Robot, x: list[float]) -> tuple[tuple[str, ...], list[float]]:
-    """:func:`_violations` on a list of canonical paper coordinates, theta as a list."""
-    (lo11, hi11, lo21, hi21, z_max, lo3, hi3, lo_t1, hi_t1, lo_t2, hi_t2,
-     o1x, o1z, o2x, o2z, l11, l21) = _mode_constants(robot)  # fmt: skip
-    q11, q21 = x[0], x[1]
-    px, pz = x[-2], x[-1]
-    t1 = _wrap(math.atan2(pz - o1z - l11 * math.sin(q11), px - o1x - l11 * math.cos(q11)) - q11)
-    t2 = _wrap(math.atan2(pz - o2z - l21 * math.sin(q21), px - o2x - l21 * math.cos(q21)) - q21)
-    out = []
-    if not lo11 < q11 < hi11:
-        out.append("q11")
-    if not lo21 < q21 < hi21:
-        out.append("q21")
-    if not pz < z_max:
-        out.append("z")
-    if robot.underactuated:
-        if not lo3 < x[3] < hi3:
-            out.append("q13")
-        if not lo3 < x[5] < hi3:
-            out.append("q23")
-    if not lo_t1 < t1 < hi_t1:
-        out.append("theta1")
-    if not lo_t2 < t2 < hi_t2:
-        out.append("theta2")
-    return tuple(out), [t1, t2]
 
 
 def kernel_basis(J: np.ndarray) -> np.ndarray:
@@ -560,9 +552,8 @@ def _equilibrium(robot: Robot, sol: _Solution, payload, forces) -> Equilibrium:
     n, k, nd = robot.n, robot.n_per_leg, robot.nd
     H_flat, J_flat, rr_flat, Jr_flat, paper_of_tree, tree_legs_of_paper = _paper_layout(robot)
     big = sol.big
-    zl = sol.z.tolist()
-    xl = list(paper_of_tree(zl))
-    _canonical_list(robot, xl)
+    xl = list(paper_of_tree(sol.z.tolist()))
+    violations, theta = _classify(robot, xl)
     # in tree order the qdp block is [q12, q13, q22, q23, x, z] (or [q12, q22, x, z]),
     # the paper's order: Eqs. (5)-(6) directly on it
     if sol.eig is not None:
@@ -572,33 +563,32 @@ def _equilibrium(robot: Robot, sol: _Solution, payload, forces) -> Equilibrium:
             big.take(rr_flat), big.take(Jr_flat), robot.underactuated
         ).tolist()
     stable = not eigl or min(eigl) > 1e-10 * max(1.0, max(map(abs, eigl)))
-    violations, theta = _violations_list(robot, xl)
     ql = list(tree_legs_of_paper(xl))
     if robot.underactuated:
         px, pz = xl[-2], xl[-1]
         ql += [math.atan2(pz, px), math.hypot(px, pz)]
-    Fl = sol.F.tolist()
-    # one buffer for the small arrays of the result
-    buf = np.array(xl + ql + [Fl[0], Fl[k]] + theta + eigl)
-    nq, ne = len(ql), len(eigl)
+    F = sol.F
+    # one buffer for the small arrays of the result: x, q, tau, theta, eig
+    buf = np.array(xl + ql + [F[0], F[k]] + theta + eigl)
+    e = n + len(ql)
     eq = Equilibrium(
-        robot=robot.name,
-        qa=buf[0:2],
-        qd=buf[2 : 2 + nd],
-        p=buf[n - 2 : n],
-        lam=sol.z[n:],
-        motor_torques=buf[n + nq : n + nq + 2],
-        stable=stable,
-        reduced_hessian_eigenvalues=buf[n + nq + 4 : n + nq + 4 + ne],
-        q=buf[n : n + nq],
-        theta=buf[n + nq + 2 : n + nq + 4],
-        violations=violations,
-        iterations=sol.iterations,
-        residual=sol.residual,
-        payload=payload,
-        forces=tuple(forces),
-        hessian=big.take(H_flat),
-        constraint_jacobian=big.take(J_flat),
+        robot.name,
+        buf[0:2],  # qa
+        buf[2 : 2 + nd],  # qd
+        buf[n - 2 : n],  # p
+        sol.z[n:],  # lam
+        buf[e : e + 2],  # motor_torques
+        stable,
+        buf[e + 4 :],  # reduced_hessian_eigenvalues
+        buf[n:e],  # q
+        buf[e + 2 : e + 4],  # theta
+        violations,
+        sol.iterations,
+        sol.residual,
+        payload,
+        tuple(forces),
+        big.take(H_flat),  # hessian
+        big.take(J_flat),  # constraint_jacobian
     )
     object.__setattr__(eq, "_kkt", (sol.z, big))
     return eq
