@@ -22,6 +22,7 @@ finite differences); the fast path only avoids building small numpy arrays.
 from __future__ import annotations
 
 import math
+from math import atan2, cos, sin, sqrt
 
 import numpy as np
 import pinocchio as pin
@@ -120,12 +121,21 @@ class PlanarKKT:
         if self.underactuated:
             flat += [m * w_ + m, m * w_ + m + 1, (m + 1) * w_ + m, (m + 1) * w_ + m + 1]
         self._flat_write = np.array(flat)
+        nv = self.model.nv
+        dflat = [a * nv + b for a in range(k) for b in range(k)]
+        dflat += [a * nv + b for a in range(k, m) for b in range(k, m)]
+        if self.underactuated:
+            dflat += [m * nv + m, m * nv + m + 1, (m + 1) * nv + m, (m + 1) * nv + m + 1]
+        self._flat_dtau = np.array(dflat)
         self._q = np.zeros(self.model.nq)
         self._layout = (k, m, n, *axes, self._o1, self._o2, self._v1, self._v2)
         self.F = np.zeros(n + 4)
 
-    def evaluate(self, z: np.ndarray) -> None:
-        """Fill :attr:`big` and :attr:`F` at ``z = [xt; lam]``.
+    def evaluate(self, z: np.ndarray) -> float:
+        """Fill :attr:`big` and :attr:`F` at ``z = [xt; lam]``; return the residual.
+
+        The residual is the infinity norm of Eq. (4): the gradient of L w.r.t. qdp
+        and the closure phi (the rows of F but the motors').
 
         The static torque ``tau`` and its derivative come from one call of
         ``computeStaticTorqueDerivatives`` (gravity and the closure forces ``-lam_i`` at
@@ -139,13 +149,13 @@ class PlanarKKT:
         px, pz = zl[m], zl[m + 1]
         l0, l1, l2, l3 = zl[n:]
         phi1, phi2 = a1 * sum(zl[:k]), a2 * sum(zl[k:m])
-        c1, s1 = math.cos(phi1), math.sin(phi1)
-        c2, s2 = math.cos(phi2), math.sin(phi2)
+        c1, s1 = cos(phi1), sin(phi1)
+        c2, s2 = cos(phi2), sin(phi2)
         q = self._q
         if self.underactuated:
             r2 = px * px + pz * pz
-            r = math.sqrt(r2)
-            q[:] = zl[:m] + [math.atan2(pz, px), r]
+            r = sqrt(r2)
+            q[:] = zl[:m] + [atan2(pz, px), r]
         else:
             q[:] = zl[:m]
         # forces on the tips in the tip joint frames, R = Ry(phi): f = -R^T lam_i,
@@ -172,17 +182,18 @@ class PlanarKKT:
         vals = tips + tips  # J and J^T
         # leg blocks of H: Pinocchio's derivative + J_c^T (w x omega), which is
         # a_i u_a on row a of leg i, u = l_x Z - l_z X (the legs do not couple)
-        d = dtau.tolist()
+        d = dtau.take(self._flat_dtau).tolist()  # leg 1, leg 2 blocks, then the bar's
+        kk = k * k
         for a in range(k):
-            vals += map((a1 * (l0 * Z1[a] - l1 * X1[a])).__add__, d[a][:k])
-        for a in range(k, m):
-            vals += map((a2 * (l2 * Z2[a - k] - l3 * X2[a - k])).__add__, d[a][k:m])
+            vals += map((a1 * (l0 * Z1[a] - l1 * X1[a])).__add__, d[a * k : a * k + k])
+        for a in range(k):
+            vals += map((a2 * (l2 * Z2[a] - l3 * X2[a])).__add__, d[kk + a * k : kk + a * k + k])
         g = tau[:m]
         if self.underactuated:
             kt, l4, lf = self._spring
             g4 = tau[m]
             gr = tau[m + 1] - kt * (l4 - r - lf)
-            (h44, h4r), (hr4, hrr) = d[m][m:], d[m + 1][m:]
+            h44, h4r, hr4, hrr = d[2 * kk :]
             hrr += kt
             ta, tb, tc, td = -pz / r2, px / r2, px / r, pz / r  # d(q4, rho)/d(x, z)
             u11, u12 = h44 * ta + h4r * tc, h44 * tb + h4r * td
@@ -204,6 +215,8 @@ class PlanarKKT:
         self._vals = vals
         g += [gx, gz + self.payload * GRAVITY, C1x - px, C1z - pz, C2x - px, C2z - pz]
         self.F[:] = g
+        del g[k]  # the rows of Eq. (4): all but the motors'
+        return max(map(abs, g[1:]))
 
     def reduced_hessian_eigenvalues(self) -> tuple[float, float] | None:
         """Eigenvalues of ``Z^T H Z`` (Eqs. 5-6) at the last evaluation, in closed form.
@@ -258,17 +271,18 @@ class GeneralKKT:
         self.big = np.zeros((n + 4, n + 4))
         self.F = np.zeros(n + 4)
 
-    def evaluate(self, z: np.ndarray) -> None:
-        """Fill :attr:`big` and :attr:`F` at ``z = [xt; lam]``."""
+    def evaluate(self, z: np.ndarray) -> float:
+        """Fill :attr:`big` and :attr:`F` at ``z = [xt; lam]``; return the residual
+        (infinity norm of Eq. (4), as :meth:`PlanarKKT.evaluate`)."""
         n = self.n
-        grad, hess, phi, jac = self.robot.terms_tree_order(
-            z[:n], z[n:], self.payload, self.forces
-        )
+        grad, hess, phi, jac = self.robot.terms_tree_order(z[:n], z[n:], self.payload, self.forces)
         self.big[:n, :n] = hess
         self.big[n:, :n] = jac
         self.big[:n, n:] = jac.T
         self.F[:n] = grad
         self.F[n:] = phi
+        k = self.robot.n_per_leg
+        return float(max(np.abs(grad[1:k]).max(), np.abs(grad[k + 1 :]).max(), np.abs(phi).max()))
 
     def reduced_hessian_eigenvalues(self) -> None:
         """No closed form here: :func:`rmin_pin.statics.reduced_hessian_eigenvalues`."""

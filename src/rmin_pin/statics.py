@@ -395,6 +395,9 @@ def _flat(rows, cols, width: int) -> np.ndarray:
 
 def _tree_blocks(robot: Robot, fixed: str) -> _Layout:
     """The :class:`_Layout` of the forward (``"qa"``) or inverse (``"p"``) model (cached)."""
+    layout = robot.__dict__.get("_tree_block_cache", {}).get(fixed)
+    if layout is not None:
+        return layout
     cache = robot.__dict__.setdefault("_tree_block_cache", {})
     if fixed not in cache:
         m, n, k = robot._m_legs, robot.n, robot.n_per_leg
@@ -447,10 +450,7 @@ def _newton(robot, system, z, fixed, tol, max_iter) -> _Solution:
     alpha = 1.0
     norm = math.inf
     for it in range(max_iter + 1):
-        evaluate(z)
-        F = Fall.take(eqs)
-        Fl = F.tolist()
-        norm = max(max(Fl), -min(Fl))
+        norm = evaluate(z)
         if norm < tol:
             eig = system.reduced_hessian_eigenvalues()
             return _Solution(z, big.copy(), Fall.copy(), it, norm, eig)
@@ -462,7 +462,7 @@ def _newton(robot, system, z, fixed, tol, max_iter) -> _Solution:
             z = prev.copy()
             z[unknown] -= alpha * step
             continue
-        _, _, step, info = dgesv(big.take(K_flat), F, overwrite_a=1, overwrite_b=1)
+        _, _, step, info = dgesv(big.take(K_flat), Fall.take(eqs), 1, 1)  # overwrite a, b
         if info != 0:  # singular KKT matrix: least-squares step
             step = np.linalg.lstsq(big.take(K_flat), Fall.take(eqs), rcond=None)[0]
         prev, prev_norm, alpha = z.copy(), norm, 1.0
@@ -619,7 +619,7 @@ def _predict_tree(eq: Equilibrium, robot: Robot, fixed: str, value: np.ndarray) 
     z = z0.copy()
     delta = value - z.take(fixed_idx)
     z[fixed_idx] = value
-    _, _, dz, info = dgesv(big.take(K_flat), big.take(B_flat) @ delta, overwrite_a=1, overwrite_b=1)
+    _, _, dz, info = dgesv(big.take(K_flat), big.take(B_flat) @ delta, 1, 1)  # overwrite a, b
     if info == 0:
         z[unknown] -= dz
     return z
