@@ -108,7 +108,7 @@ def _paper_lagrangian(robot, x, lam, payload, forces):
 @pytest.mark.parametrize("loaded", [True, False], ids=["external-forces", "closure-only"])
 def test_lagrangian_terms_are_exact_derivatives(robot, loaded):
     """Gradient, Hessian (Pinocchio static-torque derivatives) and dphi/dx against FD,
-    on the general path (external forces) and on the planar fast path (closure only)."""
+    with external forces and with the closure forces only."""
     rng = np.random.default_rng(5)
     n = robot.n
     x = np.concatenate([[-2.2, -0.9], rng.uniform(-1.5, 1.5, robot.nd), [0.02, -0.45]])
@@ -151,19 +151,3 @@ def test_unknown_point_lists_names(rmin):
         rmin.point("Q99", np.zeros(8) + 0.3)
     with pytest.raises(rmin_pin.ModelError):
         rmin.point("link_22@abc", np.zeros(8) + 0.3)
-
-
-def test_planar_fast_path_equals_general_path(robot):
-    rng = np.random.default_rng(7)
-    q = random_tree_q(robot, rng)
-    lam = rng.normal(scale=10.0, size=4).tolist()
-    import pinocchio as pin_
-
-    pin_.forwardKinematics(robot.model, robot.data, q)
-    fast = [
-        np.array(a, dtype=float).copy() for a in robot._tip_loads_planar(q, robot.data.oMi, *lam)
-    ]
-    pin_.forwardKinematics(robot.model, robot.data, q)
-    general = robot._point_loads(q, robot.data.oMi, *lam, ())
-    for a, b in zip(fast, general[:5], strict=True):
-        np.testing.assert_allclose(a, np.array(b, dtype=float), atol=1e-12)

@@ -271,6 +271,8 @@ def test_unreachable_inputs_raise_package_errors(rmin):
         rmin.inverse_geometrico_static([0.0, -2.0])
     with pytest.raises(rmin_pin.NoEquilibriumError, match="z"):
         rmin.inverse_geometrico_static([0.0, 0.3])  # above the base: leaves (13)
+    with pytest.raises(rmin_pin.NoEquilibriumError, match="pivot"):
+        rmin.inverse_geometrico_static([0.0, 0.0])  # on the preload bar's pivot: rho = 0
 
 
 def test_nonconvergence_raises_convergence_error(rmin):

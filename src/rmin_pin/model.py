@@ -432,10 +432,12 @@ class Robot:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`lagrangian_terms` in *tree order* ``xt = [leg coordinates; p]``.
 
-        The hot path of the Newton solvers: leg coordinates in Pinocchio's order
-        (``q11, q12, q13, q21, q22, q23``), then ``p``, so that every block is a slice.
-        Returns ``(gradient, hessian, phi, jacobian)``. Use
-        :attr:`paper_from_tree_order` to permute to paper coordinates.
+        Leg coordinates in Pinocchio's order (``q11, q12, q13, q21, q22, q23``), then
+        ``p``, so that every block is a slice. Returns ``(gradient, hessian, phi,
+        jacobian)``. The general path (any external forces at points of the legs): the
+        Newton solvers use it through :class:`rmin_pin.kkt.GeneralKKT` when there are
+        external forces, and the tests take it as the reference of the planar fast
+        path :class:`rmin_pin.kkt.PlanarKKT`.
         """
         model, data = self.model, self.data
         m, n = self._m_legs, self.n
@@ -450,11 +452,7 @@ class Robot:
         pin.forwardKinematics(model, data, q)
         oMi = data.oMi
         l0, l1, l2, l3 = lam.tolist()
-        if not forces and self._planar_tips:
-            dtau, tau, LX, LZ, C = self._tip_loads_planar(q, oMi, l0, l1, l2, l3)
-            fpx = fpz = 0.0
-        else:
-            dtau, tau, LX, LZ, C, fpx, fpz = self._point_loads(q, oMi, l0, l1, l2, l3, forces)
+        dtau, tau, LX, LZ, C, fpx, fpz = self._point_loads(q, oMi, l0, l1, l2, l3, forces)
         grad = np.empty(n)
         grad[:m] = tau[:m]
         grad[m] = -(l0 + l2) - fpx
@@ -485,40 +483,8 @@ class Robot:
             grad[m + 1] += b * g4 + d * gr
         return grad, hess, phi, jac
 
-    def _tip_loads_planar(self, q, oMi, l0, l1, l2, l3):
-        """Closure forces at the two tips (planar fast path of :meth:`terms_tree_order`).
-
-        Joint axes along y and tip offsets along the links' x axes, so a joint frame's
-        rotation has ``R[0,1] = R[1,0] = R[1,2] = R[2,1] = 0``.
-        """
-        j1, j2 = self._tip_joint
-        o1, o2 = self._tip_offset_x
-        (a00, _, a02, at0), _, (a20, _, a22, at2), _ = oMi[j1].homogeneous.tolist()
-        (b00, _, b02, bt0), _, (b20, _, b22, bt2), _ = oMi[j2].homogeneous.tolist()
-        C = ((at0 + a00 * o1, 0.0, at2 + a20 * o1), (bt0 + b00 * o2, 0.0, bt2 + b20 * o2))
-        # Pinocchio's fext is applied to the body (tau -= J^T f): f = -R^T w in the joint
-        # frame, moment (o, 0, 0) x f
-        f1x, f1z = -(a00 * l0 + a20 * l1), -(a02 * l0 + a22 * l1)
-        f2x, f2z = -(b00 * l2 + b20 * l3), -(b02 * l2 + b22 * l3)
-        fext = self._fext
-        try:
-            fext[j1] = pin.Force(np.array([f1x, 0.0, f1z, 0.0, -o1 * f1z, 0.0]))
-            fext[j2] = pin.Force(np.array([f2x, 0.0, f2z, 0.0, -o2 * f2z, 0.0]))
-            dtau = pin.computeStaticTorqueDerivatives(self.model, self.data, q, fext)
-        finally:
-            fext[j1] = fext[j2] = self._zero_force
-        tau = self.data.tau
-        J = self.data.J
-        masks = self._tip_masks
-        Wy = J[4] * masks
-        LX = J[0] * masks + Wy * np.array([[C[0][2]], [C[1][2]]])
-        LZ = J[2] * masks - Wy * np.array([[C[0][0]], [C[1][0]]])
-        # remove Pinocchio's turning of body-fixed forces: + J_c^T (w x omega)
-        dtau += (LZ * np.array([[l0], [l2]]) - LX * np.array([[l1], [l3]])).T @ Wy
-        return dtau, tau, LX, LZ, C
-
     def _point_loads(self, q, oMi, l0, l1, l2, l3, forces):
-        """Closure forces at the tips and external forces (general path)."""
+        """Closure forces at the tips and external forces at points of the legs."""
         model, data = self.model, self.data
         jids = self._tip_joint
         offs = self._tip_offset_t

@@ -430,7 +430,7 @@ class _Solution(NamedTuple):
     eig: tuple[float, ...] | None  #: closed-form eigenvalues of Z^T H Z, if available
 
 
-def _newton(robot, system, z, fixed, tol, max_iter) -> _Solution:
+def _newton(robot, system, z, fixed, payload, tol, max_iter) -> _Solution:
     """Newton's method on Eq. (4) in tree order (see :func:`solve_kkt`).
 
     ``z = [xt; lam]`` is the start (modified in place); ``lam = nan`` asks for the
@@ -441,7 +441,13 @@ def _newton(robot, system, z, fixed, tol, max_iter) -> _Solution:
     big, Fall, evaluate = system.big, system.F, system.evaluate
     if math.isnan(z[n]):
         z[n:] = 0.0
-        evaluate(z)
+        try:
+            evaluate(z, payload)
+        except ZeroDivisionError as exc:  # rho = 0
+            raise NoEquilibriumError(
+                f"{robot.name}: P on the pivot A of the preload bar (rho = 0) near "
+                f"x = {np.round(z[:n][robot._t_of_x], 6).tolist()}"
+            ) from exc
         rows = eqs[:-4]
         Jr = big[n:, rows]
         z[n:] = np.linalg.solve(Jr @ Jr.T, -(Jr @ Fall[rows]))
@@ -450,7 +456,10 @@ def _newton(robot, system, z, fixed, tol, max_iter) -> _Solution:
     alpha = 1.0
     norm = math.inf
     for it in range(max_iter + 1):
-        norm = evaluate(z)
+        try:
+            norm = evaluate(z, payload)
+        except ZeroDivisionError:  # P on the base joint A of the preload bar (rho = 0)
+            norm = math.nan
         if norm < tol:
             eig = system.reduced_hessian_eigenvalues()
             return _Solution(z, big.copy(), Fall.copy(), it, norm, eig)
@@ -515,7 +524,7 @@ def solve_kkt(
     z[: robot.n] = np.asarray(x0, dtype=float)[robot._x_of_t]
     if lam0 is not None:
         z[robot.n :] = lam0
-    sol = _newton(robot, kkt_system(robot, payload, forces), z, fixed, tol, max_iter)
+    sol = _newton(robot, kkt_system(robot, forces), z, fixed, payload, tol, max_iter)
     n, t = robot.n, robot._t_of_x
     H_flat, J_flat = _paper_layout(robot)[:2]
     terms = LagrangianTerms(
@@ -740,7 +749,7 @@ def forward_geometrico_static(
     qa = _check_vector("qa", qa, 2)
     forces = _check_forces(payload, forces)
     z = _start(robot, guess, "qa", qa)
-    sol = _newton(robot, kkt_system(robot, payload, forces), z, "qa", tol, max_iter)
+    sol = _newton(robot, kkt_system(robot, forces), z, "qa", payload, tol, max_iter)
     return _finish(robot, sol, payload, forces, check_working_mode, "qa", qa)
 
 
@@ -762,5 +771,5 @@ def inverse_geometrico_static(
     p = _check_vector("p", p, 2)
     forces = _check_forces(payload, forces)
     z = _start(robot, guess, "p", p)
-    sol = _newton(robot, kkt_system(robot, payload, forces), z, "p", tol, max_iter)
+    sol = _newton(robot, kkt_system(robot, forces), z, "p", payload, tol, max_iter)
     return _finish(robot, sol, payload, forces, check_working_mode, "p", p)

@@ -1,0 +1,129 @@
+"""The fast KKT assembly of Eq. (4) (rmin_pin.kkt.PlanarKKT) against the general path
+(Robot.terms_tree_order, itself checked against finite differences in test_model.py)
+and against its own finite differences; its closed-form stability against an SVD basis;
+and the solver choosing the general path when the fast one does not apply."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import rmin_pin
+from rmin_pin.kkt import GeneralKKT, PlanarKKT, _is_planar_chain, kkt_system
+from rmin_pin.model import PointForce
+from rmin_pin.statics import _kkt_of, _predict_tree, reduced_hessian_eigenvalues
+
+from .conftest import QA_REF
+
+_RMIN = rmin_pin.load("rmin")  # hypothesis tests cannot take function-scoped fixtures
+
+
+def _random_z(robot, rng, scale=0.2):
+    eq = robot.forward_geometrico_static(QA_REF)
+    z = np.concatenate([eq.x[robot._x_of_t], eq.lam])
+    return z + rng.normal(scale=scale, size=z.size)
+
+
+def test_planar_equals_general_assembly(robot):
+    """Both assemblers fill the same [[H, J^T], [J, 0]] and [grad L; phi], payload on."""
+    rng = np.random.default_rng(11)
+    fast, general = kkt_system(robot), GeneralKKT(robot)
+    assert isinstance(fast, PlanarKKT)
+    for _ in range(5):
+        z = _random_z(robot, rng)
+        r_fast, r_general = fast.evaluate(z, 0.4), general.evaluate(z, 0.4)
+        np.testing.assert_allclose(fast.big, general.big, atol=1e-11, rtol=0)
+        np.testing.assert_allclose(fast.F, general.F, atol=1e-11, rtol=0)
+        assert r_fast == pytest.approx(r_general, abs=1e-12)
+
+
+def test_planar_assembly_is_the_derivative_of_its_residual(robot):
+    """d[grad L; phi]/d(xt) by central differences of F equals the assembled big."""
+    rng = np.random.default_rng(12)
+    fast = kkt_system(robot)
+    n = robot.n
+    z = _random_z(robot, rng)
+    fast.evaluate(z)
+    big, h = fast.big.copy(), 1e-6
+    cols = []
+    for e in np.eye(n + 4):
+        fast.evaluate(z + h * e)
+        f_plus = fast.F.copy()
+        fast.evaluate(z - h * e)
+        cols.append((f_plus - fast.F) / (2 * h))
+    fd = np.array(cols).T
+    np.testing.assert_allclose(big, fd, atol=2e-6 * max(1.0, np.abs(big).max()))
+    np.testing.assert_allclose(big, big.T, atol=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    q11=st.floats(-2.45, -2.05),
+    q21=st.floats(-1.1, -0.7),
+)
+def test_closed_form_stability_equals_svd_basis(q11, q21):
+    """The planar assembler's eigenvalues of Z^T H Z (block structure, 2 x 2 pencil)
+    equal those of an SVD kernel basis of the assembled closure Jacobian."""
+    robot = _RMIN
+    eq = robot.forward_geometrico_static([q11, q21])
+    fast = kkt_system(robot)
+    z, _ = _kkt_of(eq, robot)
+    fast.evaluate(z)
+    rows = np.array([1, 2, 4, 5, 6, 7])
+    n = robot.n
+    H, J = fast.big[np.ix_(rows, rows)], fast.big[n:, rows]
+    svd = reduced_hessian_eigenvalues(H, J, structured=False)
+    np.testing.assert_allclose(fast.reduced_hessian_eigenvalues(), svd, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(eq.reduced_hessian_eigenvalues, svd, rtol=1e-9, atol=1e-9)
+
+
+def test_fivebar_has_no_closed_form_stability(fivebar):
+    assert kkt_system(fivebar).reduced_hessian_eigenvalues() is None
+
+
+def test_external_forces_take_the_general_path(rmin):
+    force = (PointForce("O23", np.array([0.0, -5.0])),)
+    assert isinstance(kkt_system(rmin, force), GeneralKKT)
+    assert isinstance(kkt_system(rmin), PlanarKKT)
+
+
+def test_rotated_joint_placement_is_not_a_planar_chain():
+    """A joint frame rotated about y breaks the fast path's orientation formula: the
+    robot is recognised as not a planar chain and the solver takes the general path,
+    which still finds the equilibrium (here the same mechanism up to an angle offset)."""
+    robot = rmin_pin.load("rmin")
+    ref = robot.forward_geometrico_static(QA_REF)
+    assert _is_planar_chain(robot) == (-1.0, -1.0)
+    robot.model.jointPlacements[2].rotation = np.array(
+        [[np.cos(0.1), 0.0, np.sin(0.1)], [0.0, 1.0, 0.0], [-np.sin(0.1), 0.0, np.cos(0.1)]]
+    )
+    robot.data = robot.model.createData()
+    robot.__dict__.pop("_planar_kkt", None)
+    assert _is_planar_chain(robot) is None
+    assert isinstance(kkt_system(robot), GeneralKKT)
+    # joint 2 (q12, axis -y) now turns its link by Ry(0.1) Ry(-q12) = Ry(-(q12 - 0.1)):
+    # the same physical equilibrium at q12 larger by 0.1 rad
+    eq = robot.forward_geometrico_static(QA_REF, check_working_mode=False)
+    np.testing.assert_allclose(eq.p, ref.p, atol=1e-9)
+    assert eq.qd[0] == pytest.approx(ref.qd[0] + 0.1, abs=1e-9)
+    np.testing.assert_allclose(eq.qd[1:], ref.qd[1:], atol=1e-9)
+
+
+def test_replaced_equilibrium_drops_the_solver_cache(rmin):
+    """dataclasses.replace gives an Equilibrium without the tree-order cache; the
+    predictor then rebuilds it from hessian and constraint_jacobian, with the same
+    result as from the cache."""
+    eq = rmin.forward_geometrico_static(QA_REF)
+    assert eq._kkt is not None
+    copy = dataclasses.replace(eq)
+    assert copy._kkt is None
+    target = QA_REF + np.array([2e-3, -1e-3])
+    np.testing.assert_allclose(
+        _predict_tree(copy, rmin, "qa", target), _predict_tree(eq, rmin, "qa", target), atol=1e-14
+    )
+    warm = rmin.forward_geometrico_static(target, guess=copy)
+    np.testing.assert_allclose(warm.x, rmin.forward_geometrico_static(target).x, atol=1e-11)
