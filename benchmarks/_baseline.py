@@ -2,16 +2,20 @@
 
 ``kkt_residual(robot, fixed, value)`` is F(y) = [h; phi] of Eq. (4) with the unknowns
 ``y = [free coordinates; lam]`` (``fixed="qa"``: y = [qd; p; lam], forward model;
-``fixed="p"``: y = [qa; qd; lam], inverse model), built from
-``robot.lagrangian_terms`` gradient and phi only, for solvers with finite-difference
+``fixed="p"``: y = [qa; qd; lam], inverse model), for solvers with finite-difference
 Jacobians (scipy's Levenberg-Marquardt, the method the paper used in Matlab, and fsolve).
+
+By default F comes from the same assembly as the package's Newton solver
+(:func:`rmin_pin.kkt.kkt_system`), so that a ratio compares the solvers and not the
+evaluations; ``general=True`` takes it from ``robot.lagrangian_terms`` instead.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from rmin_pin.statics import fivebar_like_guess
+from rmin_pin.kkt import kkt_system
+from rmin_pin.statics import _tree_blocks, fivebar_like_guess
 
 
 def _split(robot, fixed):
@@ -19,11 +23,26 @@ def _split(robot, fixed):
     return (slice(2, n), slice(0, 2)) if fixed == "qa" else (slice(0, n - 2), slice(n - 2, n))
 
 
-def kkt_residual(robot, fixed: str, value):
+def kkt_residual(robot, fixed: str, value, general: bool = False):
     """F(y) of Eq. (4) with ``fixed`` ("qa" or "p") held at ``value``."""
     free, held = _split(robot, fixed)
     n = robot.n
     value = np.asarray(value, dtype=float)
+    if not general:
+        system = kkt_system(robot)
+        eqs = _tree_blocks(robot, fixed).eqs  # rows of Eq. (4) in tree order
+        order = robot._x_of_t
+        x, z = np.empty(n), np.empty(n + 4)
+        x[held] = value
+
+        def F_fast(y):
+            x[free] = y[: n - 2]
+            z[:n] = x[order]
+            z[n:] = y[n - 2 :]
+            system.evaluate(z)
+            return system.F[eqs]
+
+        return F_fast
 
     def F(y):
         x = np.empty(n)

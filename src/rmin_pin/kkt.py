@@ -96,6 +96,10 @@ class PlanarKKT:
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()
+        # views of the static torque and of the world joint Jacobians (linear part),
+        # which computeStaticTorqueDerivatives fills in place
+        self._tau = self.data.tau
+        self._J03 = self.data.J[:3]
         k, m, n = robot.n_per_leg, robot._m_legs, robot.n
         self.k, self.m, self.n = k, m, n
         self.underactuated = robot.underactuated
@@ -168,10 +172,9 @@ class PlanarKKT:
         f2x, f2z = s2 * l3 - c2 * l2, -(s2 * l2 + c2 * l3)
         self._f1[:] = (f1x, 0.0, f1z, 0.0, -o1 * f1z, 0.0)
         self._f2[:] = (f2x, 0.0, f2z, 0.0, -o2 * f2z, 0.0)
-        data = self.data
-        dtau = pin.computeStaticTorqueDerivatives(self.model, data, q, self._fext)
-        tau = data.tau.tolist()
-        J0, _, J2 = data.J[:3].tolist()
+        dtau = pin.computeStaticTorqueDerivatives(self.model, self.data, q, self._fext)
+        tau = self._tau.tolist()
+        J0, _, J2 = self._J03.tolist()
         # tip joint origins from the world Jacobian (linear part O x omega, omega = a e_y),
         # then the tips: O + o (cos phi, -sin phi) in (x, z)
         C1x, C1z = J2[v1] / a1 + o1 * c1, -J0[v1] / a1 - o1 * s1
