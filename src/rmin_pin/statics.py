@@ -390,16 +390,17 @@ class _Layout(NamedTuple):
 
 
 def _flat(rows, cols, width: int) -> np.ndarray:
+    """Flat indices of the block ``rows x cols`` of a matrix ``width`` columns wide."""
     return np.asarray(rows)[:, None] * width + np.asarray(cols)[None, :]
 
 
 def _tree_blocks(robot: Robot, fixed: str) -> _Layout:
     """The :class:`_Layout` of the forward (``"qa"``) or inverse (``"p"``) model (cached)."""
-    layout = robot.__dict__.get("_tree_block_cache", {}).get(fixed)
-    if layout is not None:
-        return layout
-    cache = robot.__dict__.setdefault("_tree_block_cache", {})
-    if fixed not in cache:
+    cache = robot.__dict__.get("_tree_block_cache")
+    if cache is None:
+        cache = robot.__dict__["_tree_block_cache"] = {}
+    layout = cache.get(fixed)
+    if layout is None:
         m, n, k = robot._m_legs, robot.n, robot.n_per_leg
         qa_t = np.array([0, k])
         rows = np.setdiff1d(np.arange(n), qa_t)  # h = grad of L w.r.t. qdp
@@ -413,10 +414,9 @@ def _tree_blocks(robot: Robot, fixed: str) -> _Layout:
         eqs = np.concatenate([rows, lam])
         unknown = np.concatenate([unknown, lam])
         w = n + 4
-        cache[fixed] = _Layout(
-            eqs, unknown, _flat(eqs, unknown, w), fixed_idx, _flat(eqs, fixed_idx, w)
-        )
-    return cache[fixed]
+        layout = _Layout(eqs, unknown, _flat(eqs, unknown, w), fixed_idx, _flat(eqs, fixed_idx, w))
+        cache[fixed] = layout
+    return layout
 
 
 class _Solution(NamedTuple):
@@ -458,7 +458,7 @@ def _newton(robot, system, z, fixed, payload, tol, max_iter) -> _Solution:
     for it in range(max_iter + 1):
         try:
             norm = evaluate(z, payload)
-        except ZeroDivisionError:  # P on the base joint A of the preload bar (rho = 0)
+        except ZeroDivisionError:  # P on the pivot A of the preload bar (rho = 0)
             norm = math.nan
         if norm < tol:
             eig = system.reduced_hessian_eigenvalues()
