@@ -29,6 +29,7 @@ from _baseline import cold_start, kkt_residual
 from scipy.optimize import fsolve, least_squares
 
 import rmin_pin
+from rmin_pin.kkt import GeneralKKT, kkt_system
 
 TOL = 1e-10  # solver tolerances of the baselines: every method must reach 1e-10 m on p
 
@@ -140,6 +141,15 @@ def main() -> None:
     print(
         f"  with the lagrangian_terms residual: LM / cold {med['lm_general'] / med['cold']:.1f}x, "
         f"fsolve / cold {med['fsolve_general'] / med['cold']:.1f}x"
+    )
+    # one evaluation of the KKT system (4): the fast planar assembly and the general path
+    z = np.concatenate([ref[0].x[robot._x_of_t], ref[0].lam])
+    fast, general = kkt_system(robot), GeneralKKT(robot)
+    t_fast = statistics.median(timed(lambda _: fast.evaluate(z), range(2000), {}))
+    t_general = statistics.median(timed(lambda _: general.evaluate(z), range(2000), {}))
+    print(
+        f"  one evaluation of [[H, J^T], [J, 0]] and [grad L; phi]: PlanarKKT {t_fast:.1f} us, "
+        f"GeneralKKT {t_general:.1f} us ({t_general / t_fast:.1f}x)"
     )
     accurate = all(e <= 1e-10 for e in errors.values())
     print(f"  accuracy <= 1e-10 m on p for every method: {'yes' if accurate else 'NO'}")
