@@ -81,8 +81,15 @@ def test_closed_form_stability_equals_svd_basis(q11, q21):
     np.testing.assert_allclose(eq.reduced_hessian_eigenvalues, svd, rtol=1e-9, atol=1e-9)
 
 
-def test_fivebar_has_no_closed_form_stability(fivebar):
-    assert kkt_system(fivebar).reduced_hessian_eigenvalues() is None
+def test_fivebar_has_no_free_motion(fivebar):
+    """No eigenvalue for the five-bar, as the SVD kernel basis of its square J says."""
+    assert kkt_system(fivebar).reduced_hessian_eigenvalues() == ()
+    eq = fivebar.forward_geometrico_static(QA_REF)
+    rows = np.array([1, 3, 4, 5])
+    n = fivebar.n
+    big = _kkt_of(eq, fivebar)[1]
+    svd = reduced_hessian_eigenvalues(big[np.ix_(rows, rows)], big[n:, rows], structured=False)
+    assert svd.size == 0 and eq.reduced_hessian_eigenvalues.size == 0 and eq.stable
 
 
 def test_external_forces_take_the_general_path(rmin):

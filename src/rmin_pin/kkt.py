@@ -227,17 +227,20 @@ class PlanarKKT:
         # max() skips a NaN that is not first: the sum propagates it
         return max(map(abs, g)) if sum(g) == sum(g) else math.nan
 
-    def reduced_hessian_eigenvalues(self) -> tuple[float, float] | None:
+    def reduced_hessian_eigenvalues(self) -> tuple[float, ...] | None:
         """Eigenvalues of ``Z^T H Z`` (Eqs. 5-6) at the last evaluation, in closed form.
 
         For R-Min the closure Jacobian w.r.t. qdp is ``[[A1, 0, -I], [0, A2, -I]]``
         (``A_i = d tip_i / d(q_i2, q_i3)``), so ``N = [A1^-1; A2^-1; I]`` spans its
         kernel; H is block diagonal over (leg 1, leg 2, p) by construction, so
         ``N^T H N = sum_i A_i^-T H_i A_i^-1 + H_p`` and the eigenvalues are those of
-        the pencil ``(N^T H N, N^T N)``. ``None`` when this does not apply (the
-        five-bar, or a leg with (nearly) aligned distal links).
+        the pencil ``(N^T H N, N^T N)``. No eigenvalue, ``()``, for the five-bar, which has no free
+        motion; ``None`` when the closed form does not apply (a leg with (nearly)
+        aligned distal links).
         """
-        if not self.underactuated or self.k != 3:
+        if not self.underactuated:
+            return ()  # the five-bar: no free motion once qa (or p) is fixed
+        if self.k != 3:
             return None
         # from the values written by the last evaluation: the tip Jacobians, then the
         # 3 x 3 blocks of H of the legs, then the 2 x 2 block of p

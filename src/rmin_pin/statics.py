@@ -450,7 +450,8 @@ def _newton(robot, system, z, fixed, payload, tol, max_iter) -> _Solution:
             ) from exc
         rows = eqs[:-4]
         Jr = big[n:, rows]
-        z[n:] = np.linalg.solve(Jr @ Jr.T, -(Jr @ Fall[rows]))
+        _, _, lam, info = dgesv(Jr @ Jr.T, Jr @ Fall[rows], 1, 1)  # overwrite a, b
+        z[n:] = -lam if info == 0 else 0.0
     prev_norm = math.inf
     prev = step = None
     alpha = 1.0
