@@ -38,7 +38,8 @@ def _is_planar_chain(robot: Robot) -> tuple[float, float] | None:
 
     Then a body of leg i has the orientation ``Ry(a_i sum_k q_ik)`` over its
     supporting joints and every joint of the leg has the world angular velocity
-    ``(0, a_i, 0)``. ``None`` if the robot is not such a pair of chains.
+    ``(0, a_i, 0)``. ``None`` if the robot is not such a pair of chains, leg 1's
+    joints first.
     """
     model = robot.model
     k = robot.n_per_leg
@@ -60,6 +61,10 @@ def _is_planar_chain(robot: Robot) -> tuple[float, float] | None:
         else:
             return None
     if len(set(signs[:k])) != 1 or len(set(signs[k:])) != 1:
+        return None
+    m = robot._m_legs
+    legs = [[i for i in range(m) if robot._tip_masks[t, i]] for t in (0, 1)]
+    if legs != [list(range(k)), list(range(k, m))]:  # leg 1's joints, then leg 2's
         return None
     return signs[0], signs[k]
 
@@ -113,10 +118,6 @@ class PlanarKKT:
         self._f2 = self._fext[j2].vector
         self._o1, self._o2 = robot._tip_offset_x
         self._v1, self._v2 = j1 - 1, j2 - 1  # velocity index of each tip joint
-        leg1 = [i for i in range(m) if robot._tip_masks[0, i]]
-        leg2 = [i for i in range(m) if robot._tip_masks[1, i]]
-        if leg1 != list(range(k)) or leg2 != list(range(k, m)):
-            raise ValueError("PlanarKKT needs the legs as the first two serial chains")
         if self.underactuated:
             self._spring = robot._spring_constants
         self.big = np.zeros((n + 4, n + 4))
