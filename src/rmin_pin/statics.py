@@ -625,7 +625,7 @@ def _predict_tree(eq: Equilibrium, robot: Robot, fixed: str, value: np.ndarray) 
     B = dF/d(fixed)); if K is singular the unknowns are kept.
     """
     _, unknown, K_flat, fixed_idx, B_flat = _tree_blocks(robot, fixed)
-    z0, big = _kkt_of(eq, robot)
+    z0, big = eq._kkt or _kkt_of(eq, robot)
     z = z0.copy()
     delta = value - z.take(fixed_idx)
     z[fixed_idx] = value
@@ -682,6 +682,8 @@ def _start(robot: Robot, guess, fixed: str, value: np.ndarray) -> np.ndarray:
 
 
 def _check_forces(payload: float, forces) -> tuple[PointForce, ...]:
+    if not forces and payload == 0.0:
+        return ()
     if not math.isfinite(payload) or payload < 0:
         raise ValueError(f"payload must be a finite mass >= 0 kg, got {payload}")
     forces = tuple(forces or ())
