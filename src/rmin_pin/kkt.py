@@ -30,7 +30,7 @@ import pinocchio as pin
 from .model import PointForce, Robot
 from .params import GRAVITY
 
-__all__ = ["PlanarKKT", "GeneralKKT", "kkt_system"]
+__all__ = ["PlanarKKT", "GeneralKKT", "kkt_system", "flat_indices", "pencil_eigenvalues"]
 
 
 def _is_planar_chain(robot: Robot) -> tuple[float, float] | None:
@@ -67,6 +67,23 @@ def _is_planar_chain(robot: Robot) -> tuple[float, float] | None:
     if legs != [list(range(k)), list(range(k, m))]:  # leg 1's joints, then leg 2's
         return None
     return signs[0], signs[k]
+
+
+def flat_indices(rows, cols, width: int) -> np.ndarray:
+    """Flat indices of the block ``rows x cols`` of a matrix ``width`` columns wide."""
+    return np.asarray(rows)[:, None] * width + np.asarray(cols)[None, :]
+
+
+def pencil_eigenvalues(
+    h11: float, h12: float, h22: float, g11: float, g12: float, g22: float
+) -> tuple[float, float]:
+    """Eigenvalues (ascending) of the symmetric 2 x 2 pencil ``(H, G)``, G positive
+    definite: the roots of ``det(H - mu G) = 0``."""
+    a = g11 * g22 - g12 * g12
+    b = -(h11 * g22 + h22 * g11 - 2 * h12 * g12)
+    c = h11 * h22 - h12 * h12
+    disc = sqrt(max(b * b - 4 * a * c, 0.0))
+    return (-b - disc) / (2 * a), (-b + disc) / (2 * a)
 
 
 def _block_indices(width: int, k: int, m: int, bar: bool) -> list[int]:
@@ -127,13 +144,14 @@ class PlanarKKT:
         big[n:, m:n] = big[m:n, n:].T
         self._vals: list[float] = []  #: values written by the last evaluation
         w_ = n + 4
-        rc = [(n, j) for j in range(k)] + [(n + 1, j) for j in range(k)]
-        rc += [(n + 2, j) for j in range(k, m)] + [(n + 3, j) for j in range(k, m)]
         # flat indices written at each evaluation: the tip Jacobians [X1, Z1, X2, Z2] in J
         # and J^T, the two legs' blocks of H, then (R-Min) the block of p; and those read
         # from Pinocchio's dtau/dq
-        flat = [r * w_ + c for r, c in rc] + [c * w_ + r for r, c in rc]
-        self._flat_write = np.array(flat + _block_indices(w_, k, m, self.underactuated))
+        legs = (range(k), range(k), range(k, m), range(k, m))
+        J_of = [flat_indices([n + i], cols, w_).ravel() for i, cols in enumerate(legs)]
+        JT_of = [flat_indices(cols, [n + i], w_).ravel() for i, cols in enumerate(legs)]
+        blocks = np.array(_block_indices(w_, k, m, self.underactuated))
+        self._flat_write = np.concatenate([*J_of, *JT_of, blocks])
         self._flat_dtau = np.array(_block_indices(self.model.nv, k, m, self.underactuated))
         self._q = np.zeros(self.model.nq)
         self._layout = (k, m, n, *axes, self._o1, self._o2, self._v1, self._v2)
@@ -265,11 +283,7 @@ class PlanarKKT:
             g11 += p * p + r * r
             g12 += p * q + r * s
             g22 += q * q + s * s
-        a = g11 * g22 - g12 * g12
-        b = -(h11 * g22 + h22 * g11 - 2 * h12 * g12)
-        c = h11 * h22 - h12 * h12
-        disc = sqrt(max(b * b - 4 * a * c, 0.0))
-        return (-b - disc) / (2 * a), (-b + disc) / (2 * a)
+        return pencil_eigenvalues(h11, h12, h22, g11, g12, g22)
 
 
 class GeneralKKT:

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.linalg.lapack import dgesv
 
 from .errors import ConvergenceError, NoEquilibriumError
-from .kkt import kkt_system
+from .kkt import flat_indices, kkt_system, pencil_eigenvalues
 from .model import LagrangianTerms, PointForce, Robot, _check_vector
 
 __all__ = [
@@ -352,12 +352,7 @@ def reduced_hessian_eigenvalues(
             Nt = N.T
             (h11, h12), (h21, h22) = (Nt @ H @ N).tolist()
             (g11, g12), (_, g22) = (Nt @ N).tolist()
-            h12 = 0.5 * (h12 + h21)
-            a = g11 * g22 - g12 * g12
-            b = -(h11 * g22 + h22 * g11 - 2 * h12 * g12)
-            c = h11 * h22 - h12 * h12
-            disc = math.sqrt(max(b * b - 4 * a * c, 0.0))
-            return np.array([(-b - disc) / (2 * a), (-b + disc) / (2 * a)])
+            return np.array(pencil_eigenvalues(h11, 0.5 * (h12 + h21), h22, g11, g12, g22))
     Z = kernel_basis(J)
     return _sym_eigvals(Z.T @ H @ Z)
 
@@ -389,11 +384,6 @@ class _Layout(NamedTuple):
     B_flat: np.ndarray  #: dF/d(fixed) (eqs x fixed)
 
 
-def _flat(rows, cols, width: int) -> np.ndarray:
-    """Flat indices of the block ``rows x cols`` of a matrix ``width`` columns wide."""
-    return np.asarray(rows)[:, None] * width + np.asarray(cols)[None, :]
-
-
 def _tree_blocks(robot: Robot, fixed: str) -> _Layout:
     """The :class:`_Layout` of the forward (``"qa"``) or inverse (``"p"``) model (cached)."""
     cache = robot.__dict__.get("_tree_block_cache")
@@ -414,7 +404,8 @@ def _tree_blocks(robot: Robot, fixed: str) -> _Layout:
         eqs = np.concatenate([rows, lam])
         unknown = np.concatenate([unknown, lam])
         w = n + 4
-        layout = _Layout(eqs, unknown, _flat(eqs, unknown, w), fixed_idx, _flat(eqs, fixed_idx, w))
+        K_flat, B_flat = flat_indices(eqs, unknown, w), flat_indices(eqs, fixed_idx, w)
+        layout = _Layout(eqs, unknown, K_flat, fixed_idx, B_flat)
         cache[fixed] = layout
     return layout
 
@@ -547,10 +538,10 @@ def _paper_layout(robot: Robot):
         lam = np.arange(n, n + 4)
         w = n + 4
         cache["_paper_layout"] = (
-            _flat(t, t, w),
-            _flat(lam, t, w),
-            _flat(rows, rows, w),
-            _flat(lam, rows, w),
+            flat_indices(t, t, w),
+            flat_indices(lam, t, w),
+            flat_indices(rows, rows, w),
+            flat_indices(lam, rows, w),
             itemgetter(*t.tolist()),  # tree list -> paper list
             itemgetter(*robot._x_of_t[: robot._m_legs].tolist()),  # paper -> tree legs
         )
@@ -596,7 +587,7 @@ def _equilibrium(robot: Robot, sol: _Solution, payload, forces) -> Equilibrium:
         sol.iterations,
         sol.residual,
         payload,
-        tuple(forces),
+        forces,
         big.take(H_flat),  # hessian
         big.take(J_flat),  # constraint_jacobian
     )
@@ -694,12 +685,18 @@ def _check_forces(payload: float, forces) -> tuple[PointForce, ...]:
     return forces
 
 
-def _finish(robot, sol, payload, forces, check_working_mode, what, value):
+def _solve(robot, fixed, value, guess, payload, forces, check_working_mode, tol, max_iter):
+    """Check the inputs, start, run Newton on Eq. (4) with ``fixed`` held at ``value``
+    and build the :class:`Equilibrium` (shared by the forward and inverse models)."""
+    value = _check_vector(fixed, value, 2)
+    forces = _check_forces(payload, forces)
+    z = _start(robot, guess, fixed, value)
+    sol = _newton(robot, kkt_system(robot, forces), z, fixed, payload, tol, max_iter)
     eq = _equilibrium(robot, sol, payload, forces)
     if check_working_mode and eq.violations:
-        unit = "rad" if what == "qa" else "m"
+        unit = "rad" if fixed == "qa" else "m"
         raise NoEquilibriumError(
-            f"{robot.name}: the equilibrium for {what} = {np.asarray(value).tolist()} {unit} "
+            f"{robot.name}: the equilibrium for {fixed} = {value.tolist()} {unit} "
             f"leaves the working mode (violates {', '.join(eq.violations)}; "
             f"qa = {np.round(eq.qa, 4).tolist()}, qd = {np.round(eq.qd, 4).tolist()}, "
             f"p = {np.round(eq.p, 4).tolist()})"
@@ -749,11 +746,7 @@ def forward_geometrico_static(
     ConvergenceError
         Newton did not converge.
     """
-    qa = _check_vector("qa", qa, 2)
-    forces = _check_forces(payload, forces)
-    z = _start(robot, guess, "qa", qa)
-    sol = _newton(robot, kkt_system(robot, forces), z, "qa", payload, tol, max_iter)
-    return _finish(robot, sol, payload, forces, check_working_mode, "qa", qa)
+    return _solve(robot, "qa", qa, guess, payload, forces, check_working_mode, tol, max_iter)
 
 
 def inverse_geometrico_static(
@@ -771,8 +764,4 @@ def inverse_geometrico_static(
     Solves Eq. (4) for ``(qa, qd, lam)`` with ``p`` fixed. Parameters and errors as
     :func:`forward_geometrico_static`, with ``p = [x, z]`` [m].
     """
-    p = _check_vector("p", p, 2)
-    forces = _check_forces(payload, forces)
-    z = _start(robot, guess, "p", p)
-    sol = _newton(robot, kkt_system(robot, forces), z, "p", payload, tol, max_iter)
-    return _finish(robot, sol, payload, forces, check_working_mode, "p", p)
+    return _solve(robot, "p", p, guess, payload, forces, check_working_mode, tol, max_iter)
