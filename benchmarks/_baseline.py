@@ -6,7 +6,7 @@
 Jacobians (scipy's Levenberg-Marquardt, the method the paper used in Matlab, and fsolve).
 
 By default F comes from the same assembly as the package's Newton solver
-(:func:`rmin_pin.kkt.kkt_system`), so that a ratio compares the solvers and not the
+(:func:`rmin_pin.statics.kkt.kkt_system`), so that a ratio compares the solvers and not the
 evaluations; ``general=True`` takes it from ``robot.lagrangian_terms`` instead.
 """
 
@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from rmin_pin.kkt import kkt_system
-from rmin_pin.statics import _tree_blocks, fivebar_like_guess
+from rmin_pin.statics.equilibrium import _tree_blocks, fivebar_like_guess
+from rmin_pin.statics.kkt import kkt_system
 
 
 def _split(robot, fixed):

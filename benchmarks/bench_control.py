@@ -2,8 +2,8 @@
 
 Prints, for each robot, side by side in the same process:
 - the median cost (µs) of one controller update (encoder estimate, reduced dynamics,
-  Eq. 22, saturation) with the Pinocchio reduced dynamics (``rmin_pin.dynamics``)
-  and with the sympy-lambdified Lagrange model (``rmin_pin.lagrange``, what a user
+  Eq. 22, saturation) with the Pinocchio reduced dynamics (``rmin_pin.dynamics.reduced``)
+  and with the sympy-lambdified Lagrange model (``rmin_pin.dynamics.lagrange``, what a user
   would otherwise write), and their ratio; target <= 150 µs;
 - the real-time factor (simulated time / wall time) of the closed-loop simulation of
   the reference move of Sec. 4.3 (0.375 s, controller at 1 kHz, RK4 plant with
@@ -19,9 +19,9 @@ import statistics
 import time
 
 import rmin_pin
-from rmin_pin.control import ComputedTorqueController, Measurement
-from rmin_pin.tracking import track
-from rmin_pin.trajectory import motor_reference, reference_move
+from rmin_pin.control.computed_torque import ComputedTorqueController, Measurement
+from rmin_pin.control.tracking import track
+from rmin_pin.control.trajectory import motor_reference, reference_move
 
 
 def update_us(robot, ref, backend: str, n: int) -> float:

@@ -1,12 +1,12 @@
 """Speed of the reduced dynamic model (Eq. 19) and of its forward simulation.
 
 Prints, per robot, medians in the same process of:
-- ``rmin_pin.dynamics.reduced_dynamics`` (closed-form closure/S/drift, Pinocchio
+- ``rmin_pin.dynamics.reduced.reduced_dynamics`` (closed-form closure/S/drift, Pinocchio
   crba + rnea), µs per call;
 - its dense Pinocchio-frame variant (``ReducedModel.reduced_dynamics_reference``:
   ``Robot.closure_jacobian``, ``getFrameClassicalAcceleration``, ``nonLinearEffects``);
 - the baseline a user would otherwise write: the sympy-lambdified Lagrange model
-  ``rmin_pin.lagrange.reduced_dynamics``; and the ratio;
+  ``rmin_pin.dynamics.lagrange.reduced_dynamics``; and the ratio;
 - the real-time factor of a 1 s free-motion simulation (torque 0) at 1 kHz with RK4
   from a state displaced from the free equilibrium (median of ``--runs``).
 
@@ -28,9 +28,9 @@ from functools import partial
 import numpy as np
 
 import rmin_pin
-from rmin_pin import dynamics as dyn
-from rmin_pin import lagrange as lg
-from rmin_pin.simulate import simulate
+from rmin_pin.dynamics import lagrange as lg
+from rmin_pin.dynamics import reduced as dyn
+from rmin_pin.dynamics.simulate import simulate
 
 TARGET_US = 40.0
 TARGET_RTF = 5.0

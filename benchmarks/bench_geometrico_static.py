@@ -29,7 +29,8 @@ from _baseline import cold_start, kkt_residual
 from scipy.optimize import fsolve, least_squares
 
 import rmin_pin
-from rmin_pin.kkt import GeneralKKT, kkt_system
+from rmin_pin import forward_geometrico_static, inverse_geometrico_static
+from rmin_pin.statics.kkt import GeneralKKT, kkt_system
 
 TOL = 1e-10  # solver tolerances of the baselines: every method must reach 1e-10 m on p
 
@@ -54,11 +55,11 @@ def main() -> None:
     robot = rmin_pin.load(args.robot)
     rng = np.random.default_rng(0)
     qas = np.array([-2.2532, -0.8884]) + rng.uniform(-0.2, 0.2, size=(args.n, 2))
-    ref = [robot.forward_geometrico_static(qa, tol=1e-13) for qa in qas]  # tight reference
+    ref = [forward_geometrico_static(robot, qa, tol=1e-13) for qa in qas]  # tight reference
     n_slice = slice(robot.n - 4, robot.n - 2)  # p inside y = [qd; p; lam]
     # warm: the equilibrium 1 mm away (inverse model at p + 1 mm along x) as the guess
     neighbours = [
-        robot.inverse_geometrico_static(e.p + np.array([1e-3, 0.0]), guess=e) for e in ref
+        inverse_geometrico_static(robot, e.p + np.array([1e-3, 0.0]), guess=e) for e in ref
     ]
     m = max(20, args.n // 10)  # baseline solves per round
     y0s = [cold_start(robot, "qa", qa) for qa in qas[:m]]
@@ -69,10 +70,10 @@ def main() -> None:
     out: dict[str, dict[int, np.ndarray]] = {}  # p of each solve, checked after timing
 
     def cold(i):
-        return robot.forward_geometrico_static(qas[i]).p
+        return forward_geometrico_static(robot, qas[i]).p
 
     def warm(i):
-        return robot.forward_geometrico_static(ref[i].qa, guess=neighbours[i]).p
+        return forward_geometrico_static(robot, ref[i].qa, guess=neighbours[i]).p
 
     def lm(kind):
         def run(i):

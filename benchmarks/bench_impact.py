@@ -1,4 +1,4 @@
-"""Benchmark of the impact simulation (rmin_pin.impact): wall time per scenario and
+"""Benchmark of the impact simulation (rmin_pin.impact.scenario): wall time per scenario and
 real-time factor (wall time per simulated second), default integrator vs a baseline.
 
 Default: fixed-step RK4 with dt_free = 0.25 ms away from the foam and dt_contact =
@@ -16,7 +16,7 @@ import argparse
 import statistics
 import time
 
-from rmin_pin.impact import ImpactScenario, simulate_impact
+from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
 
 CASES = [
     ("rmin", "Co", "head"),

@@ -28,7 +28,7 @@ from _baseline import cold_start, kkt_residual
 from scipy.optimize import least_squares
 
 import rmin_pin
-from rmin_pin.workspace import compute_workspace
+from rmin_pin.statics.workspace import compute_workspace
 
 TOL = 1e-10  # tolerances of the baseline: it must reach the map's motor angles to 1e-8 rad
 

@@ -1,4 +1,4 @@
-"""Tests of rmin_pin.control and rmin_pin.tracking (Sec. 4.2-4.3, Eqs. 20-25)."""
+"""Tests of the computed-torque controller and tracking (Sec. 4.2-4.3, Eqs. 20-25)."""
 
 from __future__ import annotations
 
@@ -8,18 +8,19 @@ import numpy as np
 import pytest
 
 import rmin_pin
-from rmin_pin import lagrange
-from rmin_pin._dynamics_adapter import dynamics_adapter
-from rmin_pin.control import (
+from rmin_pin import inverse_geometrico_static
+from rmin_pin.control.computed_torque import (
     ComputedTorqueController,
     ComputedTorqueGains,
     EncoderStateEstimator,
     Measurement,
     TrackingErrorDetector,
 )
-from rmin_pin.statics import fivebar_like_guess
-from rmin_pin.tracking import initial_state, track
-from rmin_pin.trajectory import motor_reference, reference_move
+from rmin_pin.control.tracking import initial_state, track
+from rmin_pin.control.trajectory import motor_reference, reference_move
+from rmin_pin.dynamics import lagrange
+from rmin_pin.dynamics.plant import dynamics_adapter
+from rmin_pin.statics.equilibrium import fivebar_like_guess
 
 DT_REF = 2e-3  # [s], reference sampling for the tests
 
@@ -183,7 +184,7 @@ def test_gravity_compensation_equals_static_torques_of_the_statics_model(fivebar
     the same holds for a configuration with q13 = q23 = 0 seen by the estimator."""
     ref = motor_reference(fivebar, reference_move(), dt=0.05)
     ctl = ComputedTorqueController(fivebar, ref)
-    eq = fivebar.inverse_geometrico_static([0.05, -0.5])
+    eq = inverse_geometrico_static(fivebar, [0.05, -0.5])
     np.testing.assert_allclose(ctl.static_torque(eq.qa), eq.motor_torques, atol=1e-9)
     # after an external impact flag, the controller sends these torques
     ctl.trigger_gravity_compensation(0.1)
@@ -258,7 +259,7 @@ def test_adapter_backends_agree(rmin, fivebar):
         try:
             pin_ad = dynamics_adapter(robot, "pinocchio")
         except ValueError:
-            pytest.skip("rmin_pin.dynamics not available")
+            pytest.skip("rmin_pin.dynamics.reduced not available")
         lg_ad = dynamics_adapter(robot, "lagrange")
         dq = np.linspace(0.4, -0.6, qg.size)
         for a, b in zip(pin_ad.reduced(qg, dq), lg_ad.reduced(qg, dq), strict=True):
@@ -286,11 +287,11 @@ def test_bad_controller_input(fivebar, rmin, fivebar_ref):
 def test_passive_friction_agrees_between_backends(rmin):
     """Friction in the passive joints: same qg'' from the Pinocchio and Lagrange plants,
     and it dissipates (the friction power is negative)."""
-    simulate = pytest.importorskip("rmin_pin.simulate")
+    simulate = pytest.importorskip("rmin_pin.dynamics.simulate")
     try:
         pin_ad = dynamics_adapter(rmin, "pinocchio")
     except ValueError:
-        pytest.skip("rmin_pin.dynamics not available")
+        pytest.skip("rmin_pin.dynamics.reduced not available")
     lg_ad = dynamics_adapter(rmin, "lagrange")
     fr = simulate.PassiveFriction(viscous=0.2, coulomb=0.05)
     qg = np.array([-2.2532, -0.8884, 1.55, -1.55])
@@ -334,8 +335,8 @@ def test_cli_track_writes_figures_and_summary(tmp_path, fivebar, fivebar_ref):
 
 
 def test_report_section_on_tiny_settings(tmp_path):
-    from rmin_pin.report import ReportSettings
-    from rmin_pin.sections.s40_control import control_section
+    from rmin_pin.report.builder import ReportSettings
+    from rmin_pin.report.sections.s40_control import control_section
 
     sec = control_section(tmp_path, ReportSettings.tiny())
     for fig in sec.figures:

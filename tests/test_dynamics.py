@@ -1,8 +1,8 @@
-"""Tests of the reduced dynamic model on Pinocchio (rmin_pin.dynamics), Eqs. (17)-(19).
+"""Tests of the reduced dynamic model on Pinocchio (rmin_pin.dynamics.reduced), Eqs. (17)-(19).
 
-Oracles: the independent sympy Lagrange model (rmin_pin.lagrange), Pinocchio's own
+Oracles: the independent sympy Lagrange model (rmin_pin.dynamics.lagrange), Pinocchio's own
 frame Jacobians / classical accelerations and ``constraintDynamics`` on the full tree,
-finite differences of the closure, and the geometrico-static model (rmin_pin.statics).
+finite differences of the closure, and the geometrico-static model (rmin_pin.statics.equilibrium).
 """
 
 from __future__ import annotations
@@ -13,8 +13,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rmin_pin import dynamics as dyn
-from rmin_pin import lagrange as lg
+from rmin_pin import closure, forward_geometrico_static, reduced_dynamics
+from rmin_pin.dynamics import lagrange as lg
+from rmin_pin.dynamics import reduced as dyn
 from rmin_pin.errors import ClosureError, SingularityError
 
 QG_RMIN = np.array([-2.2532, -0.8884, 1.55, -1.55])
@@ -28,8 +29,8 @@ def _nominal(robot) -> np.ndarray:
 
 def random_states(robot, n: int = N_STATES, seed: int = 1):
     """``n`` random states (qg, dqg) of the working mode: qg within 0.15 rad of the
-    reference, inequalities (11)-(16) checked by rmin_pin.statics, rates +-1 rad/s."""
-    from rmin_pin.statics import working_mode_violations
+    reference, inequalities (11)-(16) checked by rmin_pin.statics.equilibrium, rates +-1 rad/s."""
+    from rmin_pin.statics.equilibrium import working_mode_violations
 
     rng = np.random.default_rng(seed)
     q0 = _nominal(robot)
@@ -82,7 +83,6 @@ def test_closure_matches_lagrange_and_pinocchio(robot, states):
         np.testing.assert_allclose(robot.closure_residual(cl.q), 0.0, atol=1e-13)
         np.testing.assert_allclose(robot.point("P", cl.q), cl.p, atol=1e-13)
         assert cl.p[1] < 0.0 and cl.singularity_measure > 0.1
-    assert robot.closure(states[0][0]).qc.tolist() == dyn.closure(robot, states[0][0]).qc.tolist()
 
 
 def test_closure_branch_is_the_working_mode(rmin):
@@ -297,9 +297,9 @@ def test_tree_force_matches_constraint_dynamics(robot, states):
 
 @pytest.mark.parametrize("qa", [[-2.2532, -0.8884], [-2.0, -1.1], [-2.4, -0.7]])
 def test_equilibrium_has_zero_acceleration(robot, qa):
-    eq = robot.forward_geometrico_static(qa)
+    eq = forward_geometrico_static(robot, qa)
     qg = np.array([eq.qa[0], eq.qa[1], eq.qd[0], eq.qd[2]]) if robot.underactuated else eq.qa
-    rd = robot.reduced_dynamics(qg, np.zeros(qg.size))
+    rd = reduced_dynamics(robot, qg, np.zeros(qg.size))
     np.testing.assert_allclose(rd.q, eq.q, atol=1e-10)
     ddqg = rd.forward_dynamics(eq.motor_torques)
     assert np.abs(ddqg).max() <= 1e-8
@@ -311,7 +311,7 @@ def test_equilibrium_has_zero_acceleration(robot, qa):
 
 def test_free_equilibrium_is_a_zero_torque_equilibrium_of_the_statics(robot):
     qg = dyn.free_equilibrium(robot)
-    eq = robot.forward_geometrico_static(qg[:2])
+    eq = forward_geometrico_static(robot, qg[:2])
     np.testing.assert_allclose(eq.motor_torques, 0.0, atol=1e-8)
     if robot.underactuated:
         np.testing.assert_allclose(eq.qd[[0, 2]], qg[2:], atol=1e-8)
@@ -323,7 +323,7 @@ def test_free_equilibrium_is_a_zero_torque_equilibrium_of_the_statics(robot):
 
 def test_no_closure_raises_closure_error_naming_qg(robot):
     qg = np.array([-math.pi, 0.0, 0.0, 0.0] if robot.underactuated else [-math.pi, 0.0])
-    for call in (lambda: dyn.closure(robot, qg), lambda: robot.reduced_dynamics(qg, 0 * qg)):
+    for call in (lambda: dyn.closure(robot, qg), lambda: reduced_dynamics(robot, qg, 0 * qg)):
         with pytest.raises(ClosureError, match=r"qg = \[-3\.14159, 0"):
             call()
 

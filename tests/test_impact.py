@@ -1,4 +1,4 @@
-"""Tests of rmin_pin.ifmd and rmin_pin.impact (Sec. 5.1.2-5.3)."""
+"""Tests of rmin_pin.impact.ifmd and rmin_pin.impact.scenario (Sec. 5.1.2-5.3)."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ from scipy.integrate import quad, solve_ivp
 from scipy.linalg import expm
 
 import rmin_pin
-from rmin_pin import lagrange
-from rmin_pin.configurations import ImpactConfiguration
+from rmin_pin import inverse_geometrico_static
+from rmin_pin.dynamics import lagrange
 from rmin_pin.errors import ImpactSetupError, WorkspaceError
-from rmin_pin.ifmd import (
+from rmin_pin.impact.ifmd import (
     Face,
     Segments,
     displaced_area,
@@ -24,7 +24,8 @@ from rmin_pin.ifmd import (
     shore_a_to_young_modulus,
     silhouette,
 )
-from rmin_pin.impact import ImpactScenario, _Geometry, simulate_impact
+from rmin_pin.impact.scenario import ImpactScenario, _Geometry, simulate_impact
+from rmin_pin.robots.configurations import ImpactConfiguration
 
 # ------------------------------------------------------------------ foam law
 
@@ -216,7 +217,7 @@ def test_rigid_impact_momentum_and_energy_bookkeeping():
 def test_capsule_end_points_and_jacobians_match_pinocchio():
     for name in ("rmin", "fivebar"):
         robot = rmin_pin.load(name)
-        eq = robot.inverse_geometrico_static([0.05, -0.46])
+        eq = inverse_geometrico_static(robot, [0.05, -0.46])
         a, b, ja, jb = _Geometry(robot).points(eq.q)
         pts = ["O11", "O12", "O13", "T1", "O21", "O22", "O23", "T2"]
         if not robot.underactuated:
@@ -299,7 +300,7 @@ def test_contact_elsewhere_than_intended_is_rejected_with_location():
 
 
 def test_regression_through_origin_recovers_a_line_and_its_error():
-    from rmin_pin.campaign import regression_through_origin
+    from rmin_pin.impact.campaign import regression_through_origin
 
     v = np.array([0.5, 1.0, 1.5])
     exact = regression_through_origin(v, 300.0 * v)
@@ -309,7 +310,7 @@ def test_regression_through_origin_recovers_a_line_and_its_error():
 
 
 def test_campaign_is_resumable(tmp_path):
-    from rmin_pin.campaign import run_campaign
+    from rmin_pin.impact.campaign import run_campaign
 
     s = [ImpactScenario("fivebar", "Cp", "head", 1.0, t_after=0.03)]
     first = run_campaign(tmp_path, s, processes=1, progress=False)

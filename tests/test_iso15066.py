@@ -11,7 +11,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import rmin_pin
-from rmin_pin.iso15066 import (
+from rmin_pin.safety.iso15066 import (
     body_region,
     body_regions,
     iso_robot_mass,

@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 
 import rmin_pin
+from rmin_pin import forward_geometrico_static, inverse_geometrico_static
 from rmin_pin.errors import SingularityError
-from rmin_pin.kinematostatics import (
+from rmin_pin.statics.equilibrium import fivebar_like_guess, kernel_basis
+from rmin_pin.statics.kinematostatics import (
     SINGULARITY_TOL,
     SingularityType,
     contact_velocity,
@@ -24,7 +26,6 @@ from rmin_pin.kinematostatics import (
     point_velocity,
     singularity_type,
 )
-from rmin_pin.statics import fivebar_like_guess, kernel_basis
 
 from .conftest import QA_REF
 
@@ -44,14 +45,14 @@ def random_p(n: int, seed: int = 0) -> np.ndarray:
 def test_fksm_equals_finite_differences_of_forward_gsm(robot):
     """Eq. (9): -G_PD^-1 A = d[p; qd]/d qa of the forward geometrico-static model."""
     for qa in random_qa(4):
-        eq = robot.forward_geometrico_static(qa, tol=1e-13)
+        eq = forward_geometrico_static(robot, qa, tol=1e-13)
         ks = kinemato_static(robot, eq)
         fd = np.empty((2 + robot.nd, 2))
         for k in range(2):
             dq = np.zeros(2)
             dq[k] = EPS
-            hi = robot.forward_geometrico_static(qa + dq, guess=eq, tol=1e-13)
-            lo = robot.forward_geometrico_static(qa - dq, guess=eq, tol=1e-13)
+            hi = forward_geometrico_static(robot, qa + dq, guess=eq, tol=1e-13)
+            lo = forward_geometrico_static(robot, qa - dq, guess=eq, tol=1e-13)
             fd[:, k] = np.concatenate([hi.p - lo.p, hi.qd - lo.qd]) / (2 * EPS)
         np.testing.assert_allclose(ks.forward_matrix(), fd, rtol=1e-5, atol=1e-7)
 
@@ -59,14 +60,14 @@ def test_fksm_equals_finite_differences_of_forward_gsm(robot):
 def test_iksm_equals_finite_differences_of_inverse_gsm(robot):
     """Eq. (10): -G_AD^-1 P = d[qa; qd]/d p of the inverse geometrico-static model."""
     for p in random_p(4, seed=1):
-        eq = robot.inverse_geometrico_static(p, tol=1e-13)
+        eq = inverse_geometrico_static(robot, p, tol=1e-13)
         ks = kinemato_static(robot, eq)
         fd = np.empty((2 + robot.nd, 2))
         for k in range(2):
             dp = np.zeros(2)
             dp[k] = EPS
-            hi = robot.inverse_geometrico_static(p + dp, guess=eq, tol=1e-13)
-            lo = robot.inverse_geometrico_static(p - dp, guess=eq, tol=1e-13)
+            hi = inverse_geometrico_static(robot, p + dp, guess=eq, tol=1e-13)
+            lo = inverse_geometrico_static(robot, p - dp, guess=eq, tol=1e-13)
             fd[:, k] = np.concatenate([hi.qa - lo.qa, hi.qd - lo.qd]) / (2 * EPS)
         np.testing.assert_allclose(ks.inverse_matrix(), fd, rtol=1e-5, atol=1e-7)
 
@@ -76,11 +77,11 @@ def test_eq8_holds_for_velocities_of_the_gsm(robot):
     along a random motor direction, on random equilibria (Eq. 8)."""
     rng = np.random.default_rng(2)
     for qa in random_qa(6, seed=3):
-        eq = robot.forward_geometrico_static(qa, tol=1e-13)
+        eq = forward_geometrico_static(robot, qa, tol=1e-13)
         ks = kinemato_static(robot, eq)
         u = rng.normal(size=2)
-        hi = robot.forward_geometrico_static(qa + EPS * u, guess=eq, tol=1e-13)
-        lo = robot.forward_geometrico_static(qa - EPS * u, guess=eq, tol=1e-13)
+        hi = forward_geometrico_static(robot, qa + EPS * u, guess=eq, tol=1e-13)
+        lo = forward_geometrico_static(robot, qa - EPS * u, guess=eq, tol=1e-13)
         xd = (hi.x - lo.x) / (2 * EPS)
         r = ks.A @ xd[:2] + ks.P @ xd[-2:] + ks.D @ xd[2 : 2 + robot.nd]
         scale = np.abs(ks.A).max() * np.abs(xd).max()
@@ -91,7 +92,7 @@ def test_eq8_holds_for_velocities_of_the_gsm(robot):
 
 
 def test_matrices_have_the_paper_shapes_and_z_spans_the_kernel(robot):
-    eq = robot.forward_geometrico_static(QA_REF)
+    eq = forward_geometrico_static(robot, QA_REF)
     ks = kinemato_static(robot, eq)
     m = 6 if robot.underactuated else 4
     assert ks.A.shape == (m, 2) and ks.P.shape == (m, 2) and ks.D.shape == (m, robot.nd)
@@ -107,8 +108,8 @@ def test_matrices_have_the_paper_shapes_and_z_spans_the_kernel(robot):
 def test_det_gpd_has_the_sign_of_the_reduced_hessian(rmin):
     """det G_PD ~ det Z^T H Z (R-Min): stable equilibria have det G_PD > 0, unstable ones
     (P above the line of the elbows) det G_PD < 0 -- a cross-check with statics."""
-    stable = rmin.inverse_geometrico_static([0.05, -0.3])
-    unstable = rmin.inverse_geometrico_static([0.0, -0.02], check_working_mode=False)
+    stable = inverse_geometrico_static(rmin, [0.05, -0.3])
+    unstable = inverse_geometrico_static(rmin, [0.0, -0.02], check_working_mode=False)
     assert stable.stable and not unstable.stable
     for eq in (stable, unstable):
         ks = kinemato_static(rmin, eq)
@@ -132,13 +133,13 @@ def _bisect(f, a: float, b: float, fa, n: int = 60):
 def test_type2_of_rmin_by_bisection_on_stability(rmin):
     """Along x = 0.245 m the stable branch loses stability (Z^T H Z singular, statics);
     there G_PD is singular: type 2, the FKSM raises, the IKSM does not."""
-    eq = rmin.inverse_geometrico_static([0.245, -0.05], check_working_mode=False)
+    eq = inverse_geometrico_static(rmin, [0.245, -0.05], check_working_mode=False)
     for z in np.linspace(-0.05, -0.006, 12):
-        eq = rmin.inverse_geometrico_static([0.245, z], guess=eq, check_working_mode=False)
+        eq = inverse_geometrico_static(rmin, [0.245, z], guess=eq, check_working_mode=False)
     start = eq
 
     def f(z):
-        e = rmin.inverse_geometrico_static(
+        e = inverse_geometrico_static(rmin,
             [0.245, z], guess=start, check_working_mode=False, tol=1e-13
         )
         return e.reduced_hessian_eigenvalues[0], e
@@ -159,7 +160,7 @@ def test_type2_of_fivebar_by_bisection(fivebar):
     """Parallel singularity of the five-bar on x = 0: P on the line of the elbows. The
     closure forces diverge there, so the configuration is built in closed form (working
     mode of Fig. 2(a)) with the exact derivatives of L at it."""
-    near = fivebar.inverse_geometrico_static([0.0, -0.2])
+    near = inverse_geometrico_static(fivebar, [0.0, -0.2])
 
     def configuration(z):
         x = fivebar_like_guess(fivebar, p=np.array([0.0, z]))
@@ -193,15 +194,15 @@ def test_type2_of_fivebar_by_bisection(fivebar):
 def test_type1_of_rmin_by_bisection_on_a_motor_path(rmin):
     """Type 1 (fold of the inverse model): the forward model is regular across it, det
     G_AD changes sign; at the bisected point the IKSM raises SingularityError."""
-    eq0 = rmin.inverse_geometrico_static([0.03, -0.075])
+    eq0 = inverse_geometrico_static(rmin, [0.03, -0.075])
     v = kinemato_static(rmin, eq0).inverse([0.0, 1.0]).qa_dot
     v /= np.linalg.norm(v)
     guess = eq0
     for s in np.linspace(0.0, 0.1, 6):
-        guess = rmin.forward_geometrico_static(eq0.qa + s * v, guess=guess)
+        guess = forward_geometrico_static(rmin, eq0.qa + s * v, guess=guess)
 
     def f(s):
-        e = rmin.forward_geometrico_static(
+        e = forward_geometrico_static(rmin,
             eq0.qa + s * v, guess=guess, check_working_mode=False, tol=1e-13
         )
         return kinemato_static(rmin, e).det_AD, e
@@ -236,7 +237,7 @@ def test_type1_of_fivebar_leg_stretched(fivebar):
     elbows = [e + h * n, e - h * n]
     elbow = max(elbows, key=lambda c: c[0])  # leg 2 elbow out, to the right
     q21 = math.atan2(elbow[1], elbow[0] - b)
-    eq = fivebar.forward_geometrico_static([q11, q21], check_working_mode=False)
+    eq = forward_geometrico_static(fivebar, [q11, q21], check_working_mode=False)
     assert abs(eq.qd[0]) < 1e-6
     assert singularity_type(fivebar, eq) in (SingularityType.TYPE1, SingularityType.TYPE3)
     with pytest.raises(SingularityError):
@@ -244,7 +245,7 @@ def test_type1_of_fivebar_leg_stretched(fivebar):
 
 
 def test_singularity_does_not_depend_on_row_scaling(rmin):
-    eq = rmin.inverse_geometrico_static([0.1, -0.4])
+    eq = inverse_geometrico_static(rmin, [0.1, -0.4])
     plain, rows = kinemato_static(rmin, eq), kinemato_static(rmin, eq, scaling="rows")
     assert plain.type == rows.type == SingularityType.REGULAR
     np.testing.assert_allclose(plain.G_PD, rows.G_PD)
@@ -254,7 +255,7 @@ def test_singularity_does_not_depend_on_row_scaling(rmin):
 # ------------------------------------------------------------------ point velocities
 @pytest.mark.parametrize("point", ["P", "O13", "O23", "S4", "S5", "link_22@0.2", "S12"])
 def test_paper_point_jacobian_equals_finite_differences(rmin, point):
-    x = rmin.inverse_geometrico_static([0.07, -0.45]).x
+    x = inverse_geometrico_static(rmin, [0.07, -0.45]).x
     J = paper_point_jacobian(rmin, point, x)
     fd = np.empty((2, rmin.n))
     for k in range(rmin.n):
@@ -267,7 +268,7 @@ def test_paper_point_jacobian_equals_finite_differences(rmin, point):
 
 
 def test_velocity_of_p_is_the_end_effector_velocity(robot):
-    eq = robot.inverse_geometrico_static([-0.1, -0.5])
+    eq = inverse_geometrico_static(robot, [-0.1, -0.5])
     p_dot = np.array([0.3, -0.7])
     np.testing.assert_allclose(point_velocity(robot, eq, "P", p_dot), p_dot, atol=1e-12)
 
@@ -281,8 +282,8 @@ def test_contact_velocity_equals_finite_differences_of_the_igsm(name):
     assert set(table) == {"Co", "Cp", "So", "Sp"}
     for cv in table.values():
         eq = cv.equilibrium
-        hi = robot.inverse_geometrico_static(eq.p + EPS * cv.p_dot, guess=eq, tol=1e-13)
-        lo = robot.inverse_geometrico_static(eq.p - EPS * cv.p_dot, guess=eq, tol=1e-13)
+        hi = inverse_geometrico_static(robot, eq.p + EPS * cv.p_dot, guess=eq, tol=1e-13)
+        lo = inverse_geometrico_static(robot, eq.p - EPS * cv.p_dot, guess=eq, tol=1e-13)
         v = (robot.point(cv.contact_point, hi.q) - robot.point(cv.contact_point, lo.q)) / (2 * EPS)
         np.testing.assert_allclose(cv.velocity, v, atol=1e-6)
         assert cv.theta_i == pytest.approx(math.atan2(v[1], v[0]), abs=1e-6)
@@ -292,7 +293,7 @@ def test_contact_velocity_equals_finite_differences_of_the_igsm(name):
 
 # ------------------------------------------------------------------------ bad input
 def test_bad_input(rmin, fivebar):
-    eq = rmin.inverse_geometrico_static([0.0, -0.48])
+    eq = inverse_geometrico_static(rmin, [0.0, -0.48])
     with pytest.raises(ValueError, match="fivebar"):
         kinemato_static(fivebar, eq)
     with pytest.raises(ValueError, match="scaling"):

@@ -1,4 +1,4 @@
-"""The fast KKT assembly of Eq. (4) (rmin_pin.kkt.PlanarKKT) against the general path
+"""The fast KKT assembly of Eq. (4) (rmin_pin.statics.kkt.PlanarKKT) against the general path
 (Robot.terms_tree_order, itself checked against finite differences in test_model.py)
 and against its own finite differences; its closed-form stability against an SVD basis;
 and the solver choosing the general path when the fast one does not apply."""
@@ -13,9 +13,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import rmin_pin
-from rmin_pin.kkt import GeneralKKT, PlanarKKT, _is_planar_chain, kkt_system
-from rmin_pin.model import PointForce
-from rmin_pin.statics import _kkt_of, _predict_tree, reduced_hessian_eigenvalues
+from rmin_pin import forward_geometrico_static
+from rmin_pin.core.robot import PointForce
+from rmin_pin.statics.equilibrium import _kkt_of, _predict_tree, reduced_hessian_eigenvalues
+from rmin_pin.statics.kkt import GeneralKKT, PlanarKKT, _is_planar_chain, kkt_system
 
 from .conftest import QA_REF
 
@@ -23,7 +24,7 @@ _RMIN = rmin_pin.load("rmin")  # hypothesis tests cannot take function-scoped fi
 
 
 def _random_z(robot, rng, scale=0.2):
-    eq = robot.forward_geometrico_static(QA_REF)
+    eq = forward_geometrico_static(robot, QA_REF)
     z = np.concatenate([eq.x[robot._x_of_t], eq.lam])
     return z + rng.normal(scale=scale, size=z.size)
 
@@ -69,7 +70,7 @@ def test_closed_form_stability_equals_svd_basis(q11, q21):
     """The planar assembler's eigenvalues of Z^T H Z (block structure, 2 x 2 pencil)
     equal those of an SVD kernel basis of the assembled closure Jacobian."""
     robot = _RMIN
-    eq = robot.forward_geometrico_static([q11, q21])
+    eq = forward_geometrico_static(robot, [q11, q21])
     fast = kkt_system(robot)
     z, _ = _kkt_of(eq, robot)
     fast.evaluate(z)
@@ -84,7 +85,7 @@ def test_closed_form_stability_equals_svd_basis(q11, q21):
 def test_fivebar_has_no_free_motion(fivebar):
     """No eigenvalue for the five-bar, as the SVD kernel basis of its square J says."""
     assert kkt_system(fivebar).reduced_hessian_eigenvalues() == ()
-    eq = fivebar.forward_geometrico_static(QA_REF)
+    eq = forward_geometrico_static(fivebar, QA_REF)
     rows = np.array([1, 3, 4, 5])
     n = fivebar.n
     big = _kkt_of(eq, fivebar)[1]
@@ -103,7 +104,7 @@ def test_rotated_joint_placement_is_not_a_planar_chain():
     robot is recognised as not a planar chain and the solver takes the general path,
     which still finds the equilibrium (here the same mechanism up to an angle offset)."""
     robot = rmin_pin.load("rmin")
-    ref = robot.forward_geometrico_static(QA_REF)
+    ref = forward_geometrico_static(robot, QA_REF)
     assert _is_planar_chain(robot) == (-1.0, -1.0)
     robot.model.jointPlacements[2].rotation = np.array(
         [[np.cos(0.1), 0.0, np.sin(0.1)], [0.0, 1.0, 0.0], [-np.sin(0.1), 0.0, np.cos(0.1)]]
@@ -114,7 +115,7 @@ def test_rotated_joint_placement_is_not_a_planar_chain():
     assert isinstance(kkt_system(robot), GeneralKKT)
     # joint 2 (q12, axis -y) now turns its link by Ry(0.1) Ry(-q12) = Ry(-(q12 - 0.1)):
     # the same physical equilibrium at q12 larger by 0.1 rad
-    eq = robot.forward_geometrico_static(QA_REF, check_working_mode=False)
+    eq = forward_geometrico_static(robot, QA_REF, check_working_mode=False)
     np.testing.assert_allclose(eq.p, ref.p, atol=1e-9)
     assert eq.qd[0] == pytest.approx(ref.qd[0] + 0.1, abs=1e-9)
     np.testing.assert_allclose(eq.qd[1:], ref.qd[1:], atol=1e-9)
@@ -124,7 +125,7 @@ def test_replaced_equilibrium_drops_the_solver_cache(rmin):
     """dataclasses.replace gives an Equilibrium without the tree-order cache; the
     predictor then rebuilds it from hessian and constraint_jacobian, with the same
     result as from the cache."""
-    eq = rmin.forward_geometrico_static(QA_REF)
+    eq = forward_geometrico_static(rmin, QA_REF)
     assert eq._kkt is not None
     copy = dataclasses.replace(eq)
     assert copy._kkt is None
@@ -132,5 +133,5 @@ def test_replaced_equilibrium_drops_the_solver_cache(rmin):
     np.testing.assert_allclose(
         _predict_tree(copy, rmin, "qa", target), _predict_tree(eq, rmin, "qa", target), atol=1e-14
     )
-    warm = rmin.forward_geometrico_static(target, guess=copy)
-    np.testing.assert_allclose(warm.x, rmin.forward_geometrico_static(target).x, atol=1e-11)
+    warm = forward_geometrico_static(rmin, target, guess=copy)
+    np.testing.assert_allclose(warm.x, forward_geometrico_static(rmin, target).x, atol=1e-11)

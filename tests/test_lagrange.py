@@ -1,4 +1,4 @@
-"""Tests of the hand-derived Lagrange model (rmin_pin.lagrange), the Pinocchio oracle."""
+"""Tests of the hand-derived Lagrange model (rmin_pin.dynamics.lagrange), the Pinocchio oracle."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from sympy.simplify.fu import TR8
 
-from rmin_pin import lagrange as lg
+from rmin_pin.dynamics import lagrange as lg
 from rmin_pin.errors import ClosureError
-from rmin_pin.params import GRAVITY, robot_parameters
+from rmin_pin.robots.parameters import GRAVITY, robot_parameters
 
 QG_RMIN = np.array([-2.2532, -0.8884, 1.55, -1.55])
 QA_FIVEBAR = np.array([-2.25, -0.89])

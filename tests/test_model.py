@@ -9,8 +9,8 @@ import pinocchio as pin
 import pytest
 
 import rmin_pin
-from rmin_pin.model import PointForce
-from rmin_pin.params import GRAVITY
+from rmin_pin.core.robot import PointForce
+from rmin_pin.robots.parameters import GRAVITY
 
 
 def random_tree_q(robot, rng):

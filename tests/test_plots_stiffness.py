@@ -11,12 +11,17 @@ import numpy as np
 import pytest
 
 import rmin_pin
+from rmin_pin import inverse_geometrico_static
 from rmin_pin.cli import main as cli_main
-from rmin_pin.configurations import IMPACT_CONFIGURATIONS, distal_arm_normal
-from rmin_pin.effective_mass import contact_map, effective_mass
-from rmin_pin.plots_stiffness import contact_map_figure, ellipse_cases, stiffness_ellipses_figure
-from rmin_pin.report import ReportSettings
-from rmin_pin.stiffness import contact_stiffness
+from rmin_pin.report.builder import ReportSettings
+from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS, distal_arm_normal
+from rmin_pin.safety.effective_mass import contact_map, effective_mass
+from rmin_pin.safety.stiffness import contact_stiffness
+from rmin_pin.viz.plots_stiffness import (
+    contact_map_figure,
+    ellipse_cases,
+    stiffness_ellipses_figure,
+)
 
 
 def test_contact_map_equals_point_by_point(tmp_path):
@@ -26,7 +31,7 @@ def test_contact_map_equals_point_by_point(tmp_path):
     assert m.mass.shape == (2, 3) and np.all(np.isfinite(m.mass))
     for i, z in enumerate(zs):
         for j, x in enumerate(xs):
-            eq = r.inverse_geometrico_static([x, z])  # cold start
+            eq = inverse_geometrico_static(r, [x, z])  # cold start
             n = distal_arm_normal(r, eq.q)
             assert m.mass[i, j] == pytest.approx(effective_mass(r, eq, "O23", n).mass, rel=1e-9)
             assert m.stiffness[i, j] == pytest.approx(
@@ -45,7 +50,7 @@ def test_distal_arm_normal_is_close_to_theta_c():
     for name in ("rmin", "fivebar"):
         r = rmin_pin.load(name)
         for cfg in IMPACT_CONFIGURATIONS.values():
-            n = distal_arm_normal(r, r.inverse_geometrico_static(cfg.p).q)
+            n = distal_arm_normal(r, inverse_geometrico_static(r, cfg.p).q)
             assert abs(math.atan2(n[1], n[0]) - cfg.theta_c) < math.radians(6)
 
 
@@ -72,7 +77,7 @@ def test_cli_stiffness_writes_json_and_png(tmp_path, capsys):
     assert printed == saved and (out / "stiffness.png").stat().st_size > 5_000
     r = rmin_pin.load("rmin")
     cfg = IMPACT_CONFIGURATIONS["Co"]
-    st = contact_stiffness(r, r.inverse_geometrico_static(cfg.p), "O23")
+    st = contact_stiffness(r, inverse_geometrico_static(r, cfg.p), "O23")
     assert saved["kr"] == pytest.approx(st.along(cfg.theta_c))
     np.testing.assert_allclose(saved["Kc"], st.matrix)
     assert saved["m_eff"] > 0 and saved["annex_a"]["ifmd/belly"]["force_limit"] == 220
@@ -85,7 +90,7 @@ def test_cli_stiffness_unknown_point_lists_names(tmp_path, capsys):
 
 
 def test_report_section_on_tiny_settings(tmp_path):
-    from rmin_pin.sections.s50_stiffness import stiffness_section
+    from rmin_pin.report.sections.s50_stiffness import stiffness_section
 
     sec = stiffness_section(tmp_path, ReportSettings.tiny())
     assert "Appendix C" in sec.markdown and "| Co | R-Min | O23 |" in sec.markdown

@@ -6,7 +6,7 @@ import re
 import subprocess
 import sys
 
-from rmin_pin.report import SECTIONS, _load_sections
+from rmin_pin.report.builder import SECTIONS, _load_sections
 
 
 def test_report_tiny_produces_every_listed_figure(tmp_path):

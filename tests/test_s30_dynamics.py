@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from rmin_pin.report import ReportSettings, write_report
+from rmin_pin.report.builder import ReportSettings, write_report
 
 
 def test_dynamics_section_tiny(tmp_path):

@@ -1,4 +1,4 @@
-"""Tests of the forward simulation (rmin_pin.simulate) of the reduced dynamics (Eq. 19)."""
+"""Tests of the forward simulation (rmin_pin.dynamics.simulate) of the reduced dynamics (Eq. 19)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rmin_pin import dynamics as dyn
+from rmin_pin import forward_geometrico_static
+from rmin_pin.dynamics import reduced as dyn
+from rmin_pin.dynamics.simulate import PassiveFriction, State, simulate
 from rmin_pin.errors import ClosureError, SingularityError
-from rmin_pin.simulate import PassiveFriction, State, simulate
 
 DISPLACEMENT = np.array([0.05, -0.025, 0.035, 0.015])  # [rad]
 RATES = np.array([0.2, -0.1, 0.3, 0.1])  # [rad/s]
@@ -71,7 +72,7 @@ def test_trajectory_samples_are_consistent(robot, free_adaptive):
 
 
 def test_equilibrium_torques_hold_the_robot(robot):
-    eq = robot.forward_geometrico_static([-2.2532, -0.8884])
+    eq = forward_geometrico_static(robot, [-2.2532, -0.8884])
     qg = np.array([*eq.qa, eq.qd[0], eq.qd[2]]) if robot.underactuated else eq.qa
     tr = simulate(robot, qg, np.zeros(qg.size), 0.2, torque=eq.motor_torques, dt=1e-3)
     assert np.abs(tr.qg - qg).max() <= 1e-8

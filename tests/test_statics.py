@@ -15,8 +15,9 @@ from hypothesis import strategies as st
 from scipy.optimize import minimize
 
 import rmin_pin
-from rmin_pin.params import GRAVITY
-from rmin_pin.statics import fivebar_like_guess, working_mode_violations
+from rmin_pin import forward_geometrico_static, inverse_geometrico_static
+from rmin_pin.robots.parameters import GRAVITY
+from rmin_pin.statics.equilibrium import fivebar_like_guess, working_mode_violations
 
 from .conftest import QA_REF
 
@@ -95,7 +96,7 @@ def scipy_forward_equilibrium(robot, qa, start):
 @pytest.mark.parametrize("qa", [QA_REF, np.array([-2.0, -0.7]), np.array([-2.5, -1.2])])
 def test_newton_equals_scipy_minimisation(name, qa):
     robot = rmin_pin.load(name)
-    eq = robot.forward_geometrico_static(qa)
+    eq = forward_geometrico_static(robot, qa)
     start = fivebar_like_guess(robot, qa=qa)
     ref = scipy_forward_equilibrium(robot, qa, start)
     np.testing.assert_allclose(eq.x, ref, atol=1e-8)
@@ -116,7 +117,7 @@ def test_fivebar_forward_is_closed_form_kinematics(fivebar):
     """Forward GSM of the five-bar = its forward kinematics (circle intersection)."""
     b, l1, l2 = 0.125, 0.28, 0.40
     for qa in (QA_REF, np.array([-2.4, -1.0]), np.array([-1.9, -0.5])):
-        eq = fivebar.forward_geometrico_static(qa)
+        eq = forward_geometrico_static(fivebar, qa)
         e1 = np.array([-b + l1 * math.cos(qa[0]), l1 * math.sin(qa[0])])
         e2 = np.array([b + l1 * math.cos(qa[1]), l1 * math.sin(qa[1])])
         mid, d = 0.5 * (e1 + e2), np.linalg.norm(e2 - e1)
@@ -127,7 +128,7 @@ def test_fivebar_forward_is_closed_form_kinematics(fivebar):
 
 
 def test_fivebar_reading_example(fivebar):
-    eq = fivebar.inverse_geometrico_static([0.0, -0.48])
+    eq = inverse_geometrico_static(fivebar, [0.0, -0.48])
     np.testing.assert_allclose(np.degrees(eq.qa), [-129.1, -50.9], atol=0.05)
     pts = fivebar.points(eq.q)
     np.testing.assert_allclose(pts["O12"], [-0.302, -0.217], atol=5e-4)
@@ -136,16 +137,16 @@ def test_fivebar_reading_example(fivebar):
 
 @pytest.mark.parametrize("p", [(0.0, -0.48), (0.15, -0.46), (-0.1, -0.35), (0.05, -0.6)])
 def test_round_trip_forward_inverse(robot, p):
-    inv = robot.inverse_geometrico_static(p)
-    fwd = robot.forward_geometrico_static(inv.qa)
+    inv = inverse_geometrico_static(robot, p)
+    fwd = forward_geometrico_static(robot, inv.qa)
     np.testing.assert_allclose(fwd.p, p, atol=1e-10)
     np.testing.assert_allclose(fwd.qd, inv.qd, atol=1e-9)
 
 
 def test_mirror_symmetry(robot):
     qa = np.array([-2.1, -0.7])
-    eq = robot.forward_geometrico_static(qa)
-    mirrored = robot.forward_geometrico_static([-math.pi - qa[1], -math.pi - qa[0]])
+    eq = forward_geometrico_static(robot, qa)
+    mirrored = forward_geometrico_static(robot, [-math.pi - qa[1], -math.pi - qa[0]])
     np.testing.assert_allclose(mirrored.p, [-eq.p[0], eq.p[1]], atol=1e-10)
     half = robot.nd // 2
     np.testing.assert_allclose(mirrored.qd[:half], -eq.qd[half:], atol=1e-9)
@@ -153,14 +154,14 @@ def test_mirror_symmetry(robot):
 
 
 def test_warm_start_equals_cold(rmin):
-    eq = rmin.forward_geometrico_static(QA_REF)
+    eq = forward_geometrico_static(rmin, QA_REF)
     qa = QA_REF + np.array([0.01, -0.005])
-    warm = rmin.forward_geometrico_static(qa, guess=eq)
-    cold = rmin.forward_geometrico_static(qa)
+    warm = forward_geometrico_static(rmin, qa, guess=eq)
+    cold = forward_geometrico_static(rmin, qa)
     np.testing.assert_allclose(warm.x, cold.x, atol=1e-11)
     assert warm.iterations <= cold.iterations
-    inv = rmin.inverse_geometrico_static(eq.p + 0.001, guess=eq)
-    np.testing.assert_allclose(inv.x, rmin.inverse_geometrico_static(eq.p + 0.001).x, atol=1e-11)
+    inv = inverse_geometrico_static(rmin, eq.p + 0.001, guess=eq)
+    np.testing.assert_allclose(inv.x, inverse_geometrico_static(rmin, eq.p + 0.001).x, atol=1e-11)
 
 
 def _project_to_closure(robot, x, free):
@@ -179,11 +180,11 @@ def test_saddle_is_reported_unstable(rmin):
     """A KKT point with leg 2's distal links folded (q23 ~ 62 deg) is a saddle: reported
     unstable, and the energy independently decreases along its negative direction."""
     guess = np.concatenate([QA_REF, [2.8, 0.03, 2.8, 1.08], [0.035, -0.001]])
-    eq = rmin.forward_geometrico_static(QA_REF, guess=guess, check_working_mode=False)
+    eq = forward_geometrico_static(rmin, QA_REF, guess=guess, check_working_mode=False)
     assert not eq.stable
     assert eq.reduced_hessian_eigenvalues.min() < 0
     t = rmin.lagrangian_terms(eq.x, eq.lam)
-    from rmin_pin.statics import kernel_basis
+    from rmin_pin.statics.equilibrium import kernel_basis
 
     Z = kernel_basis(t.jacobian[:, 2:])
     w, V = np.linalg.eigh(Z.T @ t.hessian[2:, 2:] @ Z)
@@ -195,7 +196,7 @@ def test_saddle_is_reported_unstable(rmin):
         x = _project_to_closure(rmin, x, np.arange(2, rmin.n))
         assert energy_by_hand(rmin, x) < U0  # a descent direction exists: not a minimum
     # the stable equilibrium is a strict minimum along the same test
-    st_eq = rmin.forward_geometrico_static(QA_REF)
+    st_eq = forward_geometrico_static(rmin, QA_REF)
     tz = rmin.lagrangian_terms(st_eq.x, st_eq.lam)
     Z = kernel_basis(tz.jacobian[:, 2:])
     for v in Z.T:
@@ -208,14 +209,14 @@ def test_saddle_is_reported_unstable(rmin):
 
 def test_payload_and_external_force(rmin):
     """A payload at P equals a downward PointForce at P; a push on O23 bends leg 2."""
-    a = rmin.forward_geometrico_static(QA_REF, payload=0.5)
-    b = rmin.forward_geometrico_static(
+    a = forward_geometrico_static(rmin, QA_REF, payload=0.5)
+    b = forward_geometrico_static(rmin,
         QA_REF, forces=(rmin_pin.PointForce("P", np.array([0.0, -0.5 * GRAVITY])),)
     )
     np.testing.assert_allclose(a.x, b.x, atol=1e-12)
     np.testing.assert_allclose(a.motor_torques, b.motor_torques, atol=1e-10)
-    ref = rmin.forward_geometrico_static(QA_REF)
-    push = rmin.forward_geometrico_static(
+    ref = forward_geometrico_static(rmin, QA_REF)
+    push = forward_geometrico_static(rmin,
         QA_REF,
         forces=(rmin_pin.PointForce("O23", np.array([-20.0, 0.0])),),
         check_working_mode=False,
@@ -227,8 +228,8 @@ def test_payload_and_external_force(rmin):
 
 
 def test_stiffer_spring_aligns_distal_links():
-    a = rmin_pin.load("rmin").forward_geometrico_static(QA_REF)
-    b = rmin_pin.load("rmin_plus").forward_geometrico_static(QA_REF)
+    a = forward_geometrico_static(rmin_pin.load("rmin"), QA_REF)
+    b = forward_geometrico_static(rmin_pin.load("rmin_plus"), QA_REF)
     assert abs(b.qd[1]) < abs(a.qd[1])
     assert np.all(np.abs(b.motor_torques) > np.abs(a.motor_torques))
 
@@ -242,11 +243,11 @@ def test_property_working_mode_equilibria(q11, q21):
     """Over the working mode around the reference: a stable equilibrium, exact residuals,
     the inverse model recovers qa, and the working-mode inequalities hold."""
     robot = _ROBOT
-    eq = robot.forward_geometrico_static([q11, q21])
+    eq = forward_geometrico_static(robot, [q11, q21])
     assert eq.stable
     assert eq.residual < 1e-10
     assert np.all(eq.reduced_hessian_eigenvalues > 0)
-    inv = robot.inverse_geometrico_static(eq.p, guess=eq)
+    inv = inverse_geometrico_static(robot, eq.p, guess=eq)
     np.testing.assert_allclose(inv.qa, [q11, q21], atol=1e-9)
     viol, theta = working_mode_violations(robot, eq.x)
     assert viol == () and 0 < theta[0] < math.pi and -math.pi < theta[1] < 0
@@ -258,25 +259,25 @@ _ROBOT = rmin_pin.load("rmin")
 @pytest.mark.parametrize("bad", [[np.nan, -0.9], [np.inf, 0.0], [1.0], [[1.0, 2.0]], [1, 2, 3]])
 def test_bad_input_raises_value_error(rmin, bad):
     with pytest.raises(ValueError):
-        rmin.forward_geometrico_static(bad)
+        forward_geometrico_static(rmin, bad)
     with pytest.raises(ValueError):
-        rmin.inverse_geometrico_static(bad)
+        inverse_geometrico_static(rmin, bad)
 
 
 def test_unreachable_inputs_raise_package_errors(rmin):
     with pytest.raises(rmin_pin.NoEquilibriumError, match=r"qa = \[0.0, -3.0\]") as info:
-        rmin.forward_geometrico_static([0.0, -3.0])  # elbows too far apart
+        forward_geometrico_static(rmin, [0.0, -3.0])  # elbows too far apart
     assert isinstance(info.value, rmin_pin.RMinError)
     with pytest.raises(rmin_pin.NoEquilibriumError, match=r"p = \[0.0, -2.0\]"):
-        rmin.inverse_geometrico_static([0.0, -2.0])
+        inverse_geometrico_static(rmin, [0.0, -2.0])
     with pytest.raises(rmin_pin.NoEquilibriumError, match="z"):
-        rmin.inverse_geometrico_static([0.0, 0.3])  # above the base: leaves (13)
+        inverse_geometrico_static(rmin, [0.0, 0.3])  # above the base: leaves (13)
     with pytest.raises(rmin_pin.NoEquilibriumError, match="pivot"):
-        rmin.inverse_geometrico_static([0.0, 0.0])  # on the preload bar's pivot: rho = 0
+        inverse_geometrico_static(rmin, [0.0, 0.0])  # on the preload bar's pivot: rho = 0
 
 
 def test_nonconvergence_raises_convergence_error(rmin):
-    from rmin_pin.statics import solve_kkt
+    from rmin_pin.statics.equilibrium import solve_kkt
 
     with pytest.raises(rmin_pin.ConvergenceError, match="did not converge"):
         solve_kkt(rmin, fivebar_like_guess(rmin, qa=QA_REF), None, "qa", max_iter=1)
@@ -300,7 +301,7 @@ def test_cli_gsm_prints_json():
         check=True,
     ).stdout
     data = json.loads(out)
-    eq = rmin_pin.load("rmin").forward_geometrico_static(QA_REF)
+    eq = forward_geometrico_static(rmin_pin.load("rmin"), QA_REF)
     np.testing.assert_allclose(data["p"], eq.p, atol=1e-14)
     bad = subprocess.run(
         [sys.executable, "-m", "rmin_pin.cli", "gsm", "--p", "0", "-2"],
@@ -312,8 +313,8 @@ def test_cli_gsm_prints_json():
 
 def test_motor_angles_below_minus_pi_stay_in_the_working_mode(fivebar):
     """(11) runs down to -4 pi/3: q11 = -3.47 rad is valid and must not be wrapped to +2.8."""
-    eq = fivebar.inverse_geometrico_static([-0.3, -0.3])
+    eq = inverse_geometrico_static(fivebar, [-0.3, -0.3])
     assert eq.in_working_mode
     assert -4 * math.pi / 3 < eq.qa[0] < -math.pi
-    mirrored = fivebar.inverse_geometrico_static([0.3, -0.3])
+    mirrored = inverse_geometrico_static(fivebar, [0.3, -0.3])
     np.testing.assert_allclose(mirrored.qa, [-math.pi - eq.qa[1], -math.pi - eq.qa[0]], atol=1e-9)

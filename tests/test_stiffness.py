@@ -17,12 +17,13 @@ import pinocchio as pin
 import pytest
 
 import rmin_pin
-from rmin_pin import lagrange
-from rmin_pin.configurations import IMPACT_CONFIGURATIONS, contact_point
-from rmin_pin.effective_mass import effective_mass, velocity_map
+from rmin_pin import inverse_geometrico_static
+from rmin_pin.core.robot import PointForce
+from rmin_pin.dynamics import lagrange
 from rmin_pin.errors import ModelError, SingularityError
-from rmin_pin.model import PointForce
-from rmin_pin.stiffness import (
+from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS, contact_point
+from rmin_pin.safety.effective_mass import effective_mass, velocity_map
+from rmin_pin.safety.stiffness import (
     OMEGA,
     XI,
     contact_stiffness,
@@ -46,7 +47,7 @@ def equilibria(robots):
     out = {}
     for name, r in robots.items():
         for cfg in IMPACT_CONFIGURATIONS.values():
-            out[name, cfg.name] = r.inverse_geometrico_static(cfg.p)
+            out[name, cfg.name] = inverse_geometrico_static(r, cfg.p)
     return out
 
 
@@ -136,7 +137,7 @@ def test_fivebar_stiffness_at_P_is_the_controller_stiffness_without_gravity():
     r = rmin_pin.load("fivebar")
     r.model.gravity.linear = np.zeros(3)  # no gravity: no load, no geometric stiffness
     for cfg in ("Cp", "Sp"):
-        eq = r.inverse_geometrico_static(IMPACT_CONFIGURATIONS[cfg].p)
+        eq = inverse_geometrico_static(r, IMPACT_CONFIGURATIONS[cfg].p)
         np.testing.assert_allclose(eq.lam, 0.0, atol=1e-9)
         st = contact_stiffness(r, eq, "P")
         Kp = st.softness.controller_stiffness
@@ -290,14 +291,14 @@ def test_serial_singularity_raises(robots):
     r = robots["fivebar"]
     a = math.radians(-120)
     p = np.array([0.125 + 0.68 * math.cos(a), 0.68 * math.sin(a)])
-    eq = r.inverse_geometrico_static(p, check_working_mode=False)
+    eq = inverse_geometrico_static(r, p, check_working_mode=False)
     with pytest.raises(SingularityError, match="infinite"):
         contact_stiffness(r, eq, "P")
     # slightly inside, the stiffness along O21 P is finite but grows without bound
     u = (p - np.array([0.125, 0.0])) / 0.68
     ks = []
     for eps in (1e-2, 1e-3):
-        eq = r.inverse_geometrico_static(p - eps * u, check_working_mode=False)
+        eq = inverse_geometrico_static(r, p - eps * u, check_working_mode=False)
         ks.append(contact_stiffness(r, eq, "P").along(u))
     assert ks[1] > 5 * ks[0]
 

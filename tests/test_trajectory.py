@@ -1,4 +1,4 @@
-"""Tests of rmin_pin.trajectory: quintic law, reference move, motor reference (Sec. 4.3)."""
+"""Tests of rmin_pin.control.trajectory: quintic law, reference move, motor reference (Sec. 4.3)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import rmin_pin
-from rmin_pin.errors import WorkspaceError
-from rmin_pin.trajectory import (
+from rmin_pin import inverse_geometrico_static
+from rmin_pin.control.trajectory import (
     REFERENCE_HEIGHT,
     CartesianLine,
     CartesianTrajectory,
@@ -20,6 +20,7 @@ from rmin_pin.trajectory import (
     quasi_static_jacobian,
     reference_move,
 )
+from rmin_pin.errors import WorkspaceError
 
 DT = 2.5e-3  # [s], coarse sampling keeps the tests fast
 
@@ -104,7 +105,7 @@ def test_bad_laws_are_rejected():
 
 def _independent_qa(robot, traj, t):
     """Motor angles of the inverse geometrico-static model solved from scratch."""
-    return robot.inverse_geometrico_static(traj.evaluate(t)[0]).qa
+    return inverse_geometrico_static(robot, traj.evaluate(t)[0]).qa
 
 
 def test_motor_reference_matches_time_differences_of_the_inverse_model(robot, reference):
@@ -131,8 +132,8 @@ def test_motor_reference_starts_and_ends_at_rest(reference):
 
 def test_sensitivity_equals_inverse_kinemato_static_model(robot, reference):
     """d(qa, qd)/dp from the KKT system equals Eq. (10) of the kinemato-static module."""
-    ks = pytest.importorskip("rmin_pin.kinematostatics")
-    eq = robot.inverse_geometrico_static(reference.p[60])
+    ks = pytest.importorskip("rmin_pin.statics.kinematostatics")
+    eq = inverse_geometrico_static(robot, reference.p[60])
     D = quasi_static_jacobian(robot, eq)
     for p_dot in (np.array([1.0, 0.0]), np.array([0.3, -0.7])):
         v = ks.inverse_kinemato_static(robot, eq, p_dot)
@@ -198,7 +199,7 @@ def test_trajectory_beyond_the_motor_torque_limit_is_rejected():
     n = round(traj.duration / dt)
     t = np.linspace(0.0, traj.duration, n + 1)
     p = traj.evaluate(t)[0]
-    torques = [np.max(np.abs(robot.inverse_geometrico_static(pk).motor_torques)) for pk in p]
+    torques = [np.max(np.abs(inverse_geometrico_static(robot, pk).motor_torques)) for pk in p]
     k = int(np.argmax(np.array(torques) > 23.9))
     assert torques[k] > 23.9 and (k == 0 or torques[k - 1] <= 23.9)
     assert f"t = {t[k]:.4f} s" in str(err.value)

@@ -10,8 +10,13 @@ import pytest
 import yourdfpy
 
 import rmin_pin
-from rmin_pin.params import ROBOT_NAMES, robot_parameters
-from rmin_pin.urdf import URDF_FILE_STEMS, closure_sidecar, parameters_from_sidecar, urdf_string
+from rmin_pin.robots.parameters import ROBOT_NAMES, robot_parameters
+from rmin_pin.robots.urdf import (
+    URDF_FILE_STEMS,
+    closure_sidecar,
+    parameters_from_sidecar,
+    urdf_string,
+)
 
 URDF_DIR = Path(__file__).resolve().parents[1] / "urdf"
 
@@ -21,7 +26,7 @@ def test_committed_files_match_generator(name):
     stem = URDF_FILE_STEMS[name]
     params = robot_parameters(name)
     assert (URDF_DIR / f"{stem}.urdf").read_text() == urdf_string(params), (
-        "urdf/ is stale: run `python -m rmin_pin.urdf urdf`"
+        "urdf/ is stale: run `python -m rmin_pin.robots.urdf urdf`"
     )
     side = json.loads((URDF_DIR / f"{stem}.closures.json").read_text())
     assert side == json.loads(json.dumps(closure_sidecar(params)))

@@ -20,8 +20,9 @@ import umsgpack
 import yourdfpy
 
 import rmin_pin
+from rmin_pin import inverse_geometrico_static
 from rmin_pin.cli import main as cli_main
-from rmin_pin.viz import RobotViewer, motor_sliders
+from rmin_pin.viz.viewer import RobotViewer, motor_sliders
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +80,7 @@ def link_ends(robot, q) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 @pytest.mark.parametrize("name", ["rmin", "fivebar"])
 def test_html_export_contains_every_urdf_visual_at_its_link(name, request):
     robot = request.getfixturevalue(name)
-    eq = robot.inverse_geometrico_static([0.05, -0.45])
+    eq = inverse_geometrico_static(robot, [0.05, -0.45])
     viewer = RobotViewer(robot, server=False)
     viewer.display_equilibrium(eq)
     html = viewer.static_html()
@@ -121,7 +122,7 @@ def test_html_export_contains_every_urdf_visual_at_its_link(name, request):
 
 
 def scene(viewer, robot):
-    eq = robot.inverse_geometrico_static([0.0, -0.48])
+    eq = inverse_geometrico_static(robot, [0.0, -0.48])
     viewer.display_equilibrium(eq)
     viewer.add_polyline([[-0.3, -0.6], [0.3, -0.6], [0.3, -0.2]], name="boundary", closed=True)
     viewer.add_ellipse([[3000.0, 500.0], [500.0, 1000.0]], eq.p)
@@ -192,7 +193,7 @@ def test_server_listens_on_localhost_only(fivebar):
 def test_server_stops_when_its_parent_is_killed(tmp_path):
     code = (
         "import sys, time\n"
-        "from rmin_pin.meshcat_backends import start_local_server\n"
+        "from rmin_pin.viz.meshcat_backends import start_local_server\n"
         "s = start_local_server()\n"
         "print(s.pid, flush=True)\n"
         "time.sleep(60)\n"
@@ -226,7 +227,7 @@ def test_bad_input_raises_clear_errors(rmin, fivebar):
     with pytest.raises(ValueError, match="finite"):
         viewer.display(np.full(8, np.nan))
     with pytest.raises(ValueError, match="fivebar"):
-        viewer.display_equilibrium(fivebar.inverse_geometrico_static([0.0, -0.48]))
+        viewer.display_equilibrium(inverse_geometrico_static(fivebar, [0.0, -0.48]))
     with pytest.raises(ValueError, match="qs must have shape"):
         viewer.animate([0.0, 1.0], np.zeros((3, 8)))
     with pytest.raises(ValueError, match="increasing"):
@@ -300,8 +301,8 @@ def test_polyline_band_follows_the_points(rmin):
 
 def test_animation_clip_is_the_trajectory_at_real_time(rmin):
     viewer = RobotViewer(rmin, server=False)
-    q0 = rmin.inverse_geometrico_static([-0.1, -0.45]).q
-    q1 = rmin.inverse_geometrico_static([0.1, -0.5]).q
+    q0 = inverse_geometrico_static(rmin, [-0.1, -0.45]).q
+    q1 = inverse_geometrico_static(rmin, [0.1, -0.5]).q
     times = np.array([0.0, 0.3, 0.35, 1.0])  # uneven samples of a straight joint path
     qs = q0 + np.outer(times, q1 - q0)
     frames = viewer.animate(times, qs, fps=20.0, play=False)
@@ -322,8 +323,8 @@ def test_animation_clip_is_the_trajectory_at_real_time(rmin):
 
 def test_play_streams_at_real_time(rmin):
     viewer = RobotViewer(rmin, server=False)
-    q0 = rmin.inverse_geometrico_static([-0.1, -0.45]).q
-    q1 = rmin.inverse_geometrico_static([0.1, -0.5]).q
+    q0 = inverse_geometrico_static(rmin, [-0.1, -0.45]).q
+    q1 = inverse_geometrico_static(rmin, [0.1, -0.5]).q
     start = time.perf_counter()
     n = viewer.play([0.0, 0.6], [q0, q1], speed=2.0, fps=20.0)
     elapsed = time.perf_counter() - start
@@ -334,7 +335,7 @@ def test_play_streams_at_real_time(rmin):
 
 def test_display_motor_angles_solves_the_forward_model(rmin):
     viewer = RobotViewer(rmin, server=False)
-    ref = rmin.inverse_geometrico_static([0.03, -0.47])
+    ref = inverse_geometrico_static(rmin, [0.03, -0.47])
     eq = viewer.display_motor_angles(ref.qa)
     np.testing.assert_allclose(eq.p, [0.03, -0.47], atol=1e-9)
     np.testing.assert_allclose(viewer.q, eq.q)

@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 import rmin_pin
-from rmin_pin.browser import find_chromium, screenshot
-from rmin_pin.viz import RobotViewer
+from rmin_pin import inverse_geometrico_static
+from rmin_pin.viz.browser import find_chromium, screenshot
+from rmin_pin.viz.viewer import RobotViewer
 
 CHROMIUM = find_chromium()
 pytestmark = pytest.mark.skipif(
@@ -113,7 +114,7 @@ def rmin():
 
 
 def test_static_html_screenshot_shows_rmin(tmp_path, rmin):
-    eq = rmin.inverse_geometrico_static([0.0, -0.48])
+    eq = inverse_geometrico_static(rmin, [0.0, -0.48])
     viewer = RobotViewer(rmin, server=False)
     viewer.display_equilibrium(eq)
     html = viewer.save_html(tmp_path / "scene.html")
@@ -129,7 +130,7 @@ def test_static_html_screenshot_shows_rmin(tmp_path, rmin):
 
 def test_live_server_screenshot_shows_fivebar(tmp_path):
     robot = rmin_pin.load("fivebar")
-    eq = robot.inverse_geometrico_static([0.1, -0.45])  # off-centre: x is not mirrored
+    eq = inverse_geometrico_static(robot, [0.1, -0.45])  # off-centre: x is not mirrored
     with RobotViewer(robot) as viewer:
         viewer.display_equilibrium(eq)
         png = screenshot(viewer.url(), tmp_path / "live.png", size=(W, H))

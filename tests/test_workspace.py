@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 import rmin_pin
+from rmin_pin import inverse_geometrico_static
 from rmin_pin.errors import NoEquilibriumError, WorkspaceError
-from rmin_pin.workspace import (
+from rmin_pin.statics.workspace import (
     Exclusion,
     WorkspaceMap,
     compute_workspace,
@@ -66,7 +67,7 @@ def test_inside_cells_recheck_independently(maps):
     iz, ix = np.nonzero(w.inside)
     rng = np.random.default_rng(0)
     for k in rng.choice(iz.size, 25, replace=False):
-        eq = robot.inverse_geometrico_static([w.x[ix[k]], w.z[iz[k]]], check_working_mode=False)
+        eq = inverse_geometrico_static(robot, [w.x[ix[k]], w.z[iz[k]]], check_working_mode=False)
         assert eq.stable and not eq.violations
         np.testing.assert_allclose(eq.qa, w.qa[iz[k], ix[k]], atol=1e-8)
         wm = robot.params.working_mode
@@ -149,7 +150,7 @@ def test_points_without_equilibrium_get_a_cause_not_an_exception():
     robot = rmin_pin.load("rmin")
     p = (0.12, -0.04)
     with pytest.raises(NoEquilibriumError):
-        robot.inverse_geometrico_static(p)
+        inverse_geometrico_static(robot, p)
     w = compute_workspace(robot, COARSE, progress=False, processes=1, seed_point=p)
     ref = compute_workspace(robot, COARSE, progress=False, processes=1)
     iz, ix = np.argmin(abs(w.z - p[1])), np.argmin(abs(w.x - p[0]))
@@ -206,7 +207,7 @@ def test_cli_writes_maps_summary_and_figures(tmp_path, capsys):
 
 
 def test_paper_figures(tmp_path, maps):
-    from rmin_pin.plots import plot_boundary_decomposition, plot_workspaces
+    from rmin_pin.viz.plots_workspace import plot_boundary_decomposition, plot_workspaces
 
     limit = 23.9
     f5 = plot_boundary_decomposition(

@@ -17,9 +17,15 @@ Layers (each imports only the ones before it):
 
 from __future__ import annotations
 
-from .campaign import analyse, run_campaign
-from .control import ComputedTorqueController, ComputedTorqueGains, TrackingErrorDetector
-from .dynamics import (
+from rmin_pin.control.computed_torque import (
+    ComputedTorqueController,
+    ComputedTorqueGains,
+    TrackingErrorDetector,
+)
+from rmin_pin.control.tracking import TrackingResult, track
+from rmin_pin.control.trajectory import MotorReference, QuinticLaw, motor_reference, reference_move
+from rmin_pin.core.robot import PointForce, Robot, load, load_files
+from rmin_pin.dynamics.reduced import (
     ReducedDynamics,
     closure,
     closure_multipliers,
@@ -27,8 +33,8 @@ from .dynamics import (
     free_equilibrium,
     reduced_dynamics,
 )
-from .effective_mass import EffectiveMass, effective_mass
-from .errors import (
+from rmin_pin.dynamics.simulate import PassiveFriction, Trajectory, simulate
+from rmin_pin.errors import (
     ClosureError,
     ConvergenceError,
     ModelError,
@@ -37,9 +43,18 @@ from .errors import (
     SingularityError,
     WorkspaceError,
 )
-from .impact import ImpactResult, ImpactScenario, simulate_impact
-from .iso15066 import body_region, transient_contact
-from .kinematostatics import (
+from rmin_pin.impact.campaign import analyse, run_campaign
+from rmin_pin.impact.scenario import ImpactResult, ImpactScenario, simulate_impact
+from rmin_pin.robots.parameters import ROBOT_NAMES, RobotParameters, robot_parameters
+from rmin_pin.safety.effective_mass import EffectiveMass, effective_mass
+from rmin_pin.safety.iso15066 import body_region, transient_contact
+from rmin_pin.safety.stiffness import Stiffness, contact_stiffness, controller_stiffness, softness
+from rmin_pin.statics.equilibrium import (
+    Equilibrium,
+    forward_geometrico_static,
+    inverse_geometrico_static,
+)
+from rmin_pin.statics.kinematostatics import (
     KinematoStatic,
     SingularityType,
     contact_velocity,
@@ -50,14 +65,7 @@ from .kinematostatics import (
     point_velocity,
     singularity_type,
 )
-from .model import PointForce, Robot, load, load_files
-from .params import ROBOT_NAMES, RobotParameters, robot_parameters
-from .simulate import PassiveFriction, Trajectory, simulate
-from .statics import Equilibrium, forward_geometrico_static, inverse_geometrico_static
-from .stiffness import Stiffness, contact_stiffness, controller_stiffness, softness
-from .tracking import TrackingResult, track
-from .trajectory import MotorReference, QuinticLaw, motor_reference, reference_move
-from .workspace import Exclusion, WorkspaceMap, compute_workspace
+from rmin_pin.statics.workspace import Exclusion, WorkspaceMap, compute_workspace
 
 __version__ = "0.1.0"
 

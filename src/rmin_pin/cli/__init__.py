@@ -12,7 +12,7 @@ import importlib
 import pkgutil
 import sys
 
-from ..errors import RMinError
+from rmin_pin.errors import RMinError
 
 __all__ = ["main", "build_parser"]
 

@@ -1,5 +1,5 @@
 import sys
 
-from . import main
+from rmin_pin.cli import main
 
 sys.exit(main())

@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..model import load
-from ..params import ROBOT_NAMES
+from rmin_pin.core.robot import load
+from rmin_pin.robots.parameters import ROBOT_NAMES
+from rmin_pin.statics.equilibrium import forward_geometrico_static, inverse_geometrico_static
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -26,8 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     robot = load(args.robot)
     if args.qa is not None:
-        eq = robot.forward_geometrico_static(args.qa, payload=args.payload)
+        eq = forward_geometrico_static(robot, args.qa, payload=args.payload)
     else:
-        eq = robot.inverse_geometrico_static(args.p, payload=args.payload)
+        eq = inverse_geometrico_static(robot, args.p, payload=args.payload)
     print(json.dumps(eq.as_dict(), indent=2))
     return 0

@@ -7,8 +7,8 @@ import json
 import math
 from pathlib import Path
 
-from ..ifmd import BODY_PARTS
-from ..params import ROBOT_NAMES
+from rmin_pin.impact.ifmd import BODY_PARTS
+from rmin_pin.robots.parameters import ROBOT_NAMES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -43,8 +43,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..impact import ImpactScenario, simulate_impact
-    from ..plots_impact import plot_force_profile
+    from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+    from rmin_pin.viz.plots_impact import plot_force_profile
 
     overrides = []
     if args.restitution is not None:

@@ -24,7 +24,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..campaign import SPEEDS, analyse, markdown_summary, paper_scenarios, run_campaign
+    from rmin_pin.impact.campaign import (
+        SPEEDS,
+        analyse,
+        markdown_summary,
+        paper_scenarios,
+        run_campaign,
+    )
 
     scenarios = paper_scenarios(args.speeds or SPEEDS)
     records = run_campaign(args.out, scenarios, args.processes, not args.no_progress)
@@ -32,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     (args.out / "analysis.json").write_text(json.dumps(analysis.as_dict(), indent=1))
     (args.out / "summary.md").write_text(markdown_summary(analysis))
     if not args.no_figures:
-        from .. import plots_impact as pi
+        from rmin_pin.viz import plots_impact as pi
 
         pi.fig11_configurations(records, args.out / "fig11_configurations.png")
         pi.fig13_snapshots(records, args.out / "fig13_snapshots.png")

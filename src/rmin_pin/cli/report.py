@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..report import ReportSettings, write_report
+from rmin_pin.report.builder import ReportSettings, write_report
 
 
 def register(sub: argparse._SubParsersAction) -> None:

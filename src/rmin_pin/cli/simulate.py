@@ -7,7 +7,8 @@ import json
 import sys
 from pathlib import Path
 
-from ..params import ROBOT_NAMES
+from rmin_pin.robots.parameters import ROBOT_NAMES
+from rmin_pin.statics.equilibrium import forward_geometrico_static
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -62,16 +63,16 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from ..dynamics import free_equilibrium
-    from ..model import load
-    from ..plots_dynamics import plot_free_motion
-    from ..simulate import PassiveFriction, simulate
+    from rmin_pin.core.robot import load
+    from rmin_pin.dynamics.reduced import free_equilibrium
+    from rmin_pin.dynamics.simulate import PassiveFriction, simulate
+    from rmin_pin.viz.plots_dynamics import plot_free_motion
 
     robot = load(args.robot)
     n = 4 if robot.underactuated else 2
     torque = np.zeros(2) if args.torque is None else np.array(args.torque)
     if args.equilibrium is not None:
-        eq = robot.forward_geometrico_static(args.equilibrium)
+        eq = forward_geometrico_static(robot, args.equilibrium)
         qg0 = np.array([*eq.qa, eq.qd[0], eq.qd[2]]) if robot.underactuated else eq.qa
         if args.torque is None:
             torque = eq.motor_torques

@@ -8,9 +8,14 @@ import json
 import math
 from pathlib import Path
 
-from ..configurations import IMPACT_CONFIGURATIONS, contact_point, impact_configuration
-from ..model import load
-from ..params import ROBOT_NAMES
+from rmin_pin.core.robot import load
+from rmin_pin.robots.configurations import (
+    IMPACT_CONFIGURATIONS,
+    contact_point,
+    impact_configuration,
+)
+from rmin_pin.robots.parameters import ROBOT_NAMES
+from rmin_pin.statics.equilibrium import inverse_geometrico_static
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -46,13 +51,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..plots_stiffness import EllipseCase, stiffness_ellipses_figure
-    from ..safety import assess_contact
+    from rmin_pin.safety.assessment import assess_contact
+    from rmin_pin.viz.plots_stiffness import EllipseCase, stiffness_ellipses_figure
 
     robot = load(args.robot)
     cfg = impact_configuration(args.config)
     p = cfg.p if args.p is None else tuple(args.p)
-    eq = robot.inverse_geometrico_static(p)
+    eq = inverse_geometrico_static(robot, p)
     point = contact_point(robot, cfg) if args.point is None else args.point
     theta = cfg.theta_c if args.theta is None else math.radians(args.theta)
     a = assess_contact(robot, eq, point, theta, args.speed, cfg.name, args.body_file)

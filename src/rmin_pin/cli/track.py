@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from ..params import ROBOT_NAMES
+from rmin_pin.robots.parameters import ROBOT_NAMES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -32,18 +32,23 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..control import ComputedTorqueController
-    from ..model import load
-    from ..plots_control import plot_reference, plot_tracking
-    from ..tracking import track
-    from ..trajectory import REFERENCE_HEIGHT, REFERENCE_PEAK_SPEED, motor_reference, reference_move
+    from rmin_pin.control.computed_torque import ComputedTorqueController
+    from rmin_pin.control.tracking import track
+    from rmin_pin.control.trajectory import (
+        REFERENCE_HEIGHT,
+        REFERENCE_PEAK_SPEED,
+        motor_reference,
+        reference_move,
+    )
+    from rmin_pin.core.robot import load
+    from rmin_pin.viz.plots_control import plot_reference, plot_tracking
 
     friction = None
     if args.viscous > 0:
         try:
-            from ..simulate import PassiveFriction
+            from rmin_pin.dynamics.simulate import PassiveFriction
         except ImportError as exc:
-            raise SystemExit("rmin-pin track: --viscous needs rmin_pin.simulate") from exc
+            raise SystemExit("rmin-pin track: --viscous needs rmin_pin.dynamics.simulate") from exc
 
         friction = PassiveFriction(viscous=args.viscous)
     names = ROBOT_NAMES if args.robot == "all" else (args.robot,)

@@ -6,8 +6,9 @@ import argparse
 import sys
 import time
 
-from ..model import load
-from ..params import ROBOT_NAMES
+from rmin_pin.core.robot import load
+from rmin_pin.robots.parameters import ROBOT_NAMES
+from rmin_pin.statics.equilibrium import forward_geometrico_static, inverse_geometrico_static
 
 _DEFAULT_P = (0.0, -0.48)  # [m] configuration Co of Table 4
 
@@ -35,13 +36,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..viz import RobotViewer
+    from rmin_pin.viz.viewer import RobotViewer
 
     robot = load(args.robot)
     if args.qa is not None:
-        eq = robot.forward_geometrico_static(args.qa, payload=args.payload)
+        eq = forward_geometrico_static(robot, args.qa, payload=args.payload)
     else:
-        eq = robot.inverse_geometrico_static(args.p or _DEFAULT_P, payload=args.payload)
+        eq = inverse_geometrico_static(robot, args.p or _DEFAULT_P, payload=args.payload)
     print(
         f"{robot.name}: qa = [{eq.qa[0]:.4f}, {eq.qa[1]:.4f}] rad, "
         f"P = ({eq.p[0]:.4f}, {eq.p[1]:.4f}) m, {'stable' if eq.stable else 'UNSTABLE'}",

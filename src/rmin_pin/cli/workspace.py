@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from ..params import ROBOT_NAMES
+from rmin_pin.robots.parameters import ROBOT_NAMES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -43,9 +43,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..model import load
-    from ..plots import plot_boundary_decomposition, plot_inverse_condition_maps, plot_workspaces
-    from ..workspace import compute_workspace
+    from rmin_pin.core.robot import load
+    from rmin_pin.statics.workspace import compute_workspace
+    from rmin_pin.viz.plots_workspace import (
+        plot_boundary_decomposition,
+        plot_inverse_condition_maps,
+        plot_workspaces,
+    )
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

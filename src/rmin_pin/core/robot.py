@@ -1,0 +1,579 @@
+"""The robot model: Pinocchio tree + planar loop closures, named points and energy.
+
+Two coordinate sets are used, each stated once here:
+
+* **tree coordinates** ``q`` (Pinocchio's order, ``Robot.coordinate_names``):
+  R-Min ``[q11, q12, q13, q21, q22, q23, q4, rho]``, five-bar ``[q11, q12, q21, q22]``;
+* **paper coordinates** ``x = [qa; qd; p]`` of Sec. 3.1.1: ``qa = [q11, q21]``,
+  ``qd = [q12, q13, q22, q23]`` (R-Min) or ``[q12, q22]`` (five-bar), ``p = [x, z]``.
+  The closure equations (1) read ``phi_i = tip_i(qa, qd) - p`` in these coordinates,
+  four equations for both robots, and ``lam`` (Eq. 3) is dual to
+  ``phi = [phi_1x, phi_1z, phi_2x, phi_2z]``.
+
+For R-Min the two sets differ by the polar map ``q4 = atan2(z, x)``, ``rho = |p|``
+(Appendix A). Gravity, its derivatives and the static torque of the closure forces
+come from Pinocchio; the preload spring (Eq. A7), which Pinocchio cannot model, is
+added by hand.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from rmin_pin.errors import ModelError
+from rmin_pin.robots.parameters import GRAVITY, RobotParameters, robot_parameters
+from rmin_pin.robots.urdf import closure_sidecar, parameters_from_sidecar, urdf_string
+
+__all__ = ["Robot", "LagrangianTerms", "PointForce", "load", "load_files"]
+
+_XZ = (0, 2)  # rows of the planar plane in a 3-D vector
+
+
+@dataclass(frozen=True, eq=False)
+class PointForce:
+    """A constant (conservative) world force applied at a named point (Eq. A8).
+
+    Attributes
+    ----------
+    point : str
+        Name of the point (see :meth:`Robot.point_names`), e.g. ``"O23"``, or
+        ``"link_22@0.1"`` for a point 0.1 m along link (2, 2) from O22.
+    force : numpy.ndarray
+        Force ``[fx, fz]`` in the world (x, z) plane [N].
+    """
+
+    point: str
+    force: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class LagrangianTerms:
+    """Derivatives of ``L = U + phi^T lam`` in paper coordinates x (Eqs. 3-5)."""
+
+    gradient: np.ndarray  #: dL/dx, shape (n,)
+    hessian: np.ndarray  #: d2L/dx2, shape (n, n)
+    phi: np.ndarray  #: closure residual (4,) [m]
+    jacobian: np.ndarray  #: dphi/dx, shape (4, n)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """3-D cross product (faster than numpy's for single vectors)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+def _check_vector(name: str, value, size: int) -> np.ndarray:
+    """``value`` as a float array of shape (size,), or ValueError naming ``name``."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (size,):
+        raise ValueError(f"{name} must have shape ({size},), got {arr.shape}")
+    if not all(map(math.isfinite, arr.tolist())):
+        raise ValueError(f"{name} must be finite, got {arr}")
+    return arr
+
+
+class Robot:
+    """A planar robot of the paper on Pinocchio: the opened tree and its closures.
+
+    Build it with :func:`load` (built-in robots) or :func:`load_files` (a URDF and
+    its closure sidecar). A ``Robot`` owns a Pinocchio ``Model`` and its ``Data``:
+    it is cheap to create and not meant to be shared between threads.
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Parameters of the robot (Tables 1-2).
+    urdf : str
+        URDF text of the opened tree.
+    sidecar : dict
+        Closure sidecar (see :mod:`rmin_pin.robots.urdf`).
+    """
+
+    def __init__(self, params: RobotParameters, urdf: str, sidecar: dict) -> None:
+        self.params = params
+        self.name = params.name
+        try:
+            self.model = pin.buildModelFromXML(urdf)
+        except Exception as exc:  # pinocchio raises ValueError/RuntimeError
+            raise ModelError(f"cannot build a Pinocchio model from the URDF: {exc}") from exc
+        self.model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
+        self.data = self.model.createData()
+        self.urdf = urdf
+        self.sidecar = sidecar
+        self.coordinate_names: tuple[str, ...] = tuple(sidecar["coordinates"])
+        names = [self.model.names[j] for j in range(1, self.model.njoints)]
+        if names != list(self.coordinate_names):
+            raise ModelError(
+                f"URDF joints {names} do not match the sidecar coordinates "
+                f"{list(self.coordinate_names)}"
+            )
+        self.nq = self.model.nq
+        self.underactuated = params.is_underactuated
+        self.n_per_leg = params.n_links_per_leg
+        self.nd = 2 * (self.n_per_leg - 1)
+        self.n = 2 + self.nd + 2  #: number of paper coordinates
+        self._jid = {n: self.model.getJointId(n) for n in self.coordinate_names}
+        self._fid = {}
+        for c in sidecar["closures"]:
+            for key in ("frame1", "frame2"):
+                fname = c[key]
+                if not self.model.existFrame(fname):
+                    raise ModelError(f"closure frame {fname!r} not in the URDF")
+                self._fid[fname] = self.model.getFrameId(fname)
+        # index maps: paper coordinate slots -> tree coordinate indices
+        k = self.n_per_leg
+        leg1 = [self._jid[f"q1{j}"] - 1 for j in range(1, k + 1)]
+        leg2 = [self._jid[f"q2{j}"] - 1 for j in range(1, k + 1)]
+        self._tree_of_qa = np.array([leg1[0], leg2[0]])
+        self._tree_of_qd = np.array(leg1[1:] + leg2[1:])
+        self._tree_legs = np.array(leg1 + leg2)
+        self._x_of_tree_legs = np.array(
+            [0] + list(range(2, 2 + k - 1)) + [1] + list(range(2 + k - 1, 2 + 2 * (k - 1)))
+        )
+        self._tip_joint = [self.model.frames[self._fid[f"leg{i}_tip"]].parentJoint for i in (1, 2)]
+        self._tip_offset = [
+            self.model.frames[self._fid[f"leg{i}_tip"]].placement.translation.copy() for i in (1, 2)
+        ]
+        self._points = self._build_points()
+        self._tip_offset_t = [tuple(o.tolist()) for o in self._tip_offset]
+        self._tip_offset_x = tuple(o[0] for o in self._tip_offset_t)
+        self._planar_tips = all(o[1] == 0.0 and o[2] == 0.0 for o in self._tip_offset_t)
+        self._support = {}
+        for jid in range(self.model.njoints):
+            mask = np.zeros(self.model.nv)
+            for s in self.model.supports[jid]:
+                if s > 0:
+                    mask[self.model.joints[s].idx_v] = 1.0
+            self._support[jid] = mask
+        self._support_masks = np.array([self._support[j] for j in range(self.model.njoints)])
+        # tree order used by the solvers: leg coordinates first (as in the URDFs here)
+        self._m_legs = 2 * k
+        if sorted(self._tree_legs.tolist()) != list(range(self._m_legs)):
+            raise ModelError("the URDF must list the two legs' joints before the preload bar")
+        self._tip_masks = self._support_masks[self._tip_joint]
+        self._jac_t_template = np.zeros((4, self.n))
+        self._jac_t_template[0::2, self._m_legs] = -1.0
+        self._jac_t_template[1::2, self._m_legs + 1] = -1.0
+        #: paper index of each tree-order slot, and its inverse permutation
+        self._x_of_t = np.concatenate(
+            [self._x_of_tree_legs[np.argsort(self._tree_legs)], [self.n - 2, self.n - 1]]
+        )
+        self._t_of_x = np.argsort(self._x_of_t)
+        self._ix_t_of_x = np.ix_(self._t_of_x, self._t_of_x)
+        self._ix_x_of_t = np.ix_(self._x_of_t, self._x_of_t)
+        if params.preload is not None:
+            sp = params.preload
+            self._spring_constants = (sp.spring.kt, sp.rod.length, sp.spring.free_length)
+        self._zero_force = pin.Force.Zero()
+        self._fext = pin.StdVec_Force()
+        for _ in range(self.model.njoints):
+            self._fext.append(pin.Force.Zero())
+        if self.underactuated:
+            self._bar_joints = (self._jid["q4"], self._jid["rho"])
+            self._bar_index = (self._jid["q4"] - 1, self._jid["rho"] - 1)
+            self._q4_rho = np.array(self._bar_index)
+        else:
+            self._bar_joints = ()
+        self.constraint_models = self._constraint_models()
+
+    # ------------------------------------------------------------------ points
+    def _build_points(self) -> dict[str, tuple[int, np.ndarray]]:
+        """Named points as (joint id, offset in the joint frame)."""
+        pts: dict[str, tuple[int, np.ndarray]] = {"A": (0, np.zeros(3))}
+        k = self.n_per_leg
+        for i in (1, 2):
+            for j in range(1, k + 1):
+                jid = self._jid[f"q{i}{j}"]
+                link = self.params.legs[i - 1][j - 1]
+                pts[f"O{i}{j}"] = (jid, np.zeros(3))
+                pts[f"S{i}{j}"] = (jid, np.array([link.com, 0.0, 0.0]))
+            pts[f"T{i}"] = (self._tip_joint[i - 1], self._tip_offset[i - 1])
+        if self.underactuated:
+            bar = self.params.preload
+            pts["P"] = (self._jid["rho"], np.zeros(3))
+            pts["S4"] = (self._jid["rho"], np.array([-bar.rod.com, 0.0, 0.0]))
+            pts["S5"] = (self._jid["q4"], np.array([bar.sleeve.com, 0.0, 0.0]))
+        else:
+            pts["P"] = pts["T1"]
+        return pts
+
+    def point_names(self) -> list[str]:
+        """Names of the points of this robot (``O_ij``, ``S_ij``, ``P``, ...)."""
+        return sorted(self._points)
+
+    def link_names(self) -> list[str]:
+        """Names of the links that carry points ``"<link>@<distance>"``."""
+        return [f"link_{i}{j}" for i in (1, 2) for j in range(1, self.n_per_leg + 1)]
+
+    def _resolve_point(self, name: str) -> tuple[int, np.ndarray]:
+        if name in self._points:
+            return self._points[name]
+        if "@" in name:
+            link, _, dist = name.partition("@")
+            if link in self.link_names():
+                try:
+                    d = float(dist)
+                except ValueError:
+                    d = math.nan
+                if not math.isfinite(d):
+                    raise ModelError(f"bad distance in point name {name!r}")
+                return self._jid["q" + link[-2:]], np.array([d, 0.0, 0.0])
+        raise ModelError(
+            f"unknown point {name!r}; points of {self.name} are {', '.join(self.point_names())}"
+            f" or '<link>@<distance>' with link in {', '.join(self.link_names())}"
+        )
+
+    # --------------------------------------------------------- coordinates
+    def tree_configuration(self, x: np.ndarray) -> np.ndarray:
+        """Tree coordinates q from paper coordinates x = [qa; qd; p]."""
+        q = np.empty(self.nq)
+        q[self._tree_of_qa] = x[0:2]
+        q[self._tree_of_qd] = x[2 : 2 + self.nd]
+        if self.underactuated:
+            px, pz = x[-2], x[-1]
+            q[self._q4_rho] = (math.atan2(pz, px), math.hypot(px, pz))
+        return q
+
+    def paper_configuration(self, q: np.ndarray) -> np.ndarray:
+        """Paper coordinates x = [qa; qd; p] from tree coordinates q."""
+        q = _check_vector("q", q, self.nq)
+        x = np.empty(self.n)
+        x[0:2] = q[self._tree_of_qa]
+        x[2 : 2 + self.nd] = q[self._tree_of_qd]
+        x[-2:] = self.point("P", q)
+        return x
+
+    # ---------------------------------------------------------- kinematics
+    def point(self, name: str, q: np.ndarray) -> np.ndarray:
+        """World (x, z) position of a named point at tree configuration q [m]."""
+        q = _check_vector("q", q, self.nq)
+        jid, off = self._resolve_point(name)
+        pin.forwardKinematics(self.model, self.data, q)
+        return (self.data.oMi[jid].act(off))[list(_XZ)]
+
+    def points(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """All named points at q, as a dict name -> (x, z) [m]."""
+        q = _check_vector("q", q, self.nq)
+        pin.forwardKinematics(self.model, self.data, q)
+        return {n: self.data.oMi[j].act(o)[list(_XZ)] for n, (j, o) in self._points.items()}
+
+    def _point_jacobian3(self, jid: int, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Linear (3 x nv) and angular (3 x nv) Jacobians of a body point at world c.
+
+        Requires ``computeJointJacobians`` at the current q.
+        """
+        J = pin.getJointJacobian(self.model, self.data, jid, pin.LOCAL_WORLD_ALIGNED)
+        r = c - self.data.oMi[jid].translation
+        # v_c = v_o + w x r = v_o - r x w
+        lin = J[:3] + np.cross(J[3:].T, r).T
+        return lin, J[3:]
+
+    def point_jacobian(self, name: str, q: np.ndarray) -> np.ndarray:
+        """Planar Jacobian d(x, z)/dq (2 x nq) of a named point in tree coordinates."""
+        q = _check_vector("q", q, self.nq)
+        jid, off = self._resolve_point(name)
+        pin.computeJointJacobians(self.model, self.data, q)
+        c = self.data.oMi[jid].act(off)
+        lin, _ = self._point_jacobian3(jid, c)
+        return lin[list(_XZ)]
+
+    def closure_residual(self, q: np.ndarray) -> np.ndarray:
+        """Planar residual of the tree's loop closures, frame1 - frame2 in (x, z).
+
+        R-Min: ``[tip1 - P, tip2 - P]`` (4,); five-bar: ``tip1 - tip2`` (2,) [m].
+        """
+        q = _check_vector("q", q, self.nq)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        out = []
+        for c in self.sidecar["closures"]:
+            a = self.data.oMf[self._fid[c["frame1"]]].translation
+            b = self.data.oMf[self._fid[c["frame2"]]].translation
+            out.append((a - b)[list(_XZ)])
+        return np.concatenate(out)
+
+    def closure_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Jacobian of :meth:`closure_residual` in tree coordinates (full row rank)."""
+        q = _check_vector("q", q, self.nq)
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        rows = []
+        for c in self.sidecar["closures"]:
+            Ja = pin.getFrameJacobian(
+                self.model, self.data, self._fid[c["frame1"]], pin.LOCAL_WORLD_ALIGNED
+            )
+            Jb = pin.getFrameJacobian(
+                self.model, self.data, self._fid[c["frame2"]], pin.LOCAL_WORLD_ALIGNED
+            )
+            rows.append((Ja - Jb)[list(_XZ)])
+        return np.vstack(rows)
+
+    def _constraint_models(self) -> list:
+        """Pinocchio ``RigidConstraintModel`` (3-D point contacts) of the closures."""
+        out = []
+        for c in self.sidecar["closures"]:
+            f1 = self.model.frames[self._fid[c["frame1"]]]
+            f2 = self.model.frames[self._fid[c["frame2"]]]
+            cm = pin.RigidConstraintModel(
+                pin.ContactType.CONTACT_3D,
+                self.model,
+                f1.parentJoint,
+                f1.placement,
+                f2.parentJoint,
+                f2.placement,
+                pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
+            )
+            cm.name = c["name"]
+            out.append(cm)
+        return out
+
+    # ------------------------------------------------------------- energy
+    def spring_energy(self, q: np.ndarray) -> float:
+        """Preload spring energy Us = 1/2 kt (l4 - rho - l0)^2 (Eq. A7) [J]."""
+        if not self.underactuated:
+            return 0.0
+        s = self.params.preload
+        rho = q[self._jid["rho"] - 1]
+        return 0.5 * s.spring.kt * (s.rod.length - rho - s.spring.free_length) ** 2
+
+    def potential_energy(
+        self,
+        q: np.ndarray,
+        payload: float = 0.0,
+        forces: tuple[PointForce, ...] = (),
+    ) -> float:
+        """Potential energy U (Eq. A8) at tree configuration q [J].
+
+        Gravity from Pinocchio's ``computePotentialEnergy`` (Eqs. A1-A6), plus the
+        preload spring (A7), a payload of mass ``payload`` [kg] at P and the
+        potential ``-p_c^T f`` of constant forces at named points.
+        """
+        q = _check_vector("q", q, self.nq)
+        U = pin.computePotentialEnergy(self.model, self.data, q) + self.spring_energy(q)
+        if payload:
+            U += payload * GRAVITY * self.point("P", q)[1]
+        for f in forces:
+            U -= float(self.point(f.point, q) @ f.force)
+        return float(U)
+
+    def potential_gradient(self, q: np.ndarray) -> np.ndarray:
+        """dU/dq in tree coordinates (gravity from Pinocchio + spring)."""
+        q = _check_vector("q", q, self.nq)
+        g = pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+        self._add_spring(q, g, None)
+        return g
+
+    def potential_hessian(self, q: np.ndarray) -> np.ndarray:
+        """d2U/dq2 in tree coordinates (Pinocchio gravity derivatives + spring)."""
+        q = _check_vector("q", q, self.nq)
+        H = pin.computeGeneralizedGravityDerivatives(self.model, self.data, q).copy()
+        self._add_spring(q, None, H)
+        return H
+
+    def _add_spring(self, q: np.ndarray, g: np.ndarray | None, H: np.ndarray | None) -> None:
+        if not self.underactuated:
+            return
+        s = self.params.preload
+        k = self._jid["rho"] - 1
+        if g is not None:
+            g[k] -= s.spring.kt * (s.rod.length - q[k] - s.spring.free_length)
+        if H is not None:
+            H[k, k] += s.spring.kt
+
+    # ------------------------------------------------ Lagrangian in paper x
+    def lagrangian_terms(
+        self,
+        x: np.ndarray,
+        lam: np.ndarray,
+        payload: float = 0.0,
+        forces: tuple[PointForce, ...] = (),
+    ) -> LagrangianTerms:
+        """Gradient and Hessian of L = U + phi^T lam in paper coordinates (Eqs. 3-5).
+
+        Exact second derivatives: one call of Pinocchio's
+        ``computeStaticTorqueDerivatives`` with the multipliers (and the external
+        forces) applied as forces at their points, corrected for Pinocchio's
+        convention that a force given in a joint frame turns with the body (here the
+        forces are fixed in the world); the polar map of the preload bar (Appendix A)
+        and the spring (Eq. A7) are differentiated by hand.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Paper coordinates ``[qa; qd; p]``.
+        lam : numpy.ndarray
+            Lagrange multipliers (4,) [N].
+        payload : float
+            Mass at P [kg].
+        forces : tuple of PointForce
+            Constant external forces at points of the legs (or at P).
+        """
+        xt = np.asarray(x, dtype=float)[self._x_of_t]
+        grad, hess, phi, jac = self.terms_tree_order(
+            xt, np.asarray(lam, dtype=float), payload, forces
+        )
+        t = self._t_of_x
+        return LagrangianTerms(
+            gradient=grad[t], hessian=hess[self._ix_t_of_x], phi=phi, jacobian=jac[:, t]
+        )
+
+    def terms_tree_order(
+        self,
+        xt: np.ndarray,
+        lam: np.ndarray,
+        payload: float = 0.0,
+        forces: tuple[PointForce, ...] = (),
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`lagrangian_terms` in *tree order* ``xt = [leg coordinates; p]``.
+
+        Leg coordinates in Pinocchio's order (``q11, q12, q13, q21, q22, q23``), then
+        ``p``, so that every block is a slice. Returns ``(gradient, hessian, phi,
+        jacobian)``. The general path (any external forces at points of the legs): the
+        Newton solvers use it through :class:`rmin_pin.statics.kkt.GeneralKKT` when there are
+        external forces, and the tests take it as the reference of the planar fast
+        path :class:`rmin_pin.statics.kkt.PlanarKKT`.
+        """
+        model, data = self.model, self.data
+        m, n = self._m_legs, self.n
+        q = np.empty(self.nq)
+        q[:m] = xt[:m]
+        px, pz = float(xt[m]), float(xt[m + 1])
+        if self.underactuated:
+            r2 = px * px + pz * pz
+            r = math.sqrt(r2)
+            q[m] = math.atan2(pz, px)
+            q[m + 1] = r
+        pin.forwardKinematics(model, data, q)
+        oMi = data.oMi
+        l0, l1, l2, l3 = lam.tolist()
+        dtau, tau, LX, LZ, C, fpx, fpz = self._point_loads(q, oMi, l0, l1, l2, l3, forces)
+        grad = np.empty(n)
+        grad[:m] = tau[:m]
+        grad[m] = -(l0 + l2) - fpx
+        grad[m + 1] = -(l1 + l3) - fpz + payload * GRAVITY
+        hess = np.zeros((n, n))
+        hess[:m, :m] = dtau[:m, :m]
+        phi = np.array([C[0][0] - px, C[0][2] - pz, C[1][0] - px, C[1][2] - pz])
+        jac = self._jac_t_template.copy()
+        jac[0::2, :m] = LX[:2, :m]
+        jac[1::2, :m] = LZ[:2, :m]
+        if self.underactuated:
+            # preload spring (A7) on rho, then the polar map (q4, rho) -> (x, z)
+            kt, l4, lf = self._spring_constants
+            g4 = tau[m]
+            gr = tau[m + 1] - kt * (l4 - r - lf)
+            h44, h4r = dtau[m, m], dtau[m, m + 1]
+            hr4, hrr = dtau[m + 1, m], dtau[m + 1, m + 1] + kt
+            a, b, cc, d = -pz / r2, px / r2, px / r, pz / r  # T = d(q4, rho)/d(x, z)
+            u11, u12 = h44 * a + h4r * cc, h44 * b + h4r * d
+            u21, u22 = hr4 * a + hrr * cc, hr4 * b + hrr * d
+            s1, s2 = g4 / (r2 * r2), gr / (r2 * r)
+            cross = s1 * (pz * pz - px * px) - s2 * px * pz
+            hess[m, m] = a * u11 + cc * u21 + s1 * 2 * px * pz + s2 * pz * pz
+            hess[m, m + 1] = a * u12 + cc * u22 + cross
+            hess[m + 1, m] = b * u11 + d * u21 + cross
+            hess[m + 1, m + 1] = b * u12 + d * u22 - s1 * 2 * px * pz + s2 * px * px
+            grad[m] += a * g4 + cc * gr
+            grad[m + 1] += b * g4 + d * gr
+        return grad, hess, phi, jac
+
+    def _point_loads(self, q, oMi, l0, l1, l2, l3, forces):
+        """Closure forces at the tips and external forces at points of the legs."""
+        model, data = self.model, self.data
+        jids = self._tip_joint
+        offs = self._tip_offset_t
+        ws = [(l0, l1), (l2, l3)]
+        fpx = fpz = 0.0
+        if forces:
+            jids, offs = list(jids), list(offs)
+            for f in forces:
+                if f.point == "P":
+                    fpx += float(f.force[0])
+                    fpz += float(f.force[1])
+                    continue
+                jid, off = self._resolve_point(f.point)
+                if jid in self._bar_joints:
+                    raise ModelError(f"forces on the preload bar ({f.point}) are not supported")
+                jids.append(jid)
+                offs.append(tuple(off.tolist()))
+                ws.append((-float(f.force[0]), -float(f.force[1])))
+        C = []
+        local: dict[int, list[float]] = {}
+        for jid, (ox, oy, oz), (wx, wz) in zip(jids, offs, ws, strict=True):
+            (r00, r01, r02, t0), (r10, r11, r12, t1), (r20, r21, r22, t2), _ = oMi[
+                jid
+            ].homogeneous.tolist()
+            C.append(
+                (
+                    t0 + r00 * ox + r01 * oy + r02 * oz,
+                    t1 + r10 * ox + r11 * oy + r12 * oz,
+                    t2 + r20 * ox + r21 * oy + r22 * oz,
+                )
+            )
+            # Pinocchio's fext is applied to the body (tau -= J^T f): f = -w, in the
+            # joint frame: linear -R^T w, moment off x linear
+            fx, fy, fz = -(r00 * wx + r20 * wz), -(r01 * wx + r21 * wz), -(r02 * wx + r22 * wz)
+            v = [fx, fy, fz, oy * fz - oz * fy, oz * fx - ox * fz, ox * fy - oy * fx]
+            if jid in local:
+                v = [a + b for a, b in zip(local[jid], v, strict=True)]
+            local[jid] = v
+        fext = self._fext
+        try:
+            for jid, v in local.items():
+                fext[jid] = pin.Force(np.array(v))
+            dtau = pin.computeStaticTorqueDerivatives(model, data, q, fext)
+            tau = data.tau.copy()
+        finally:
+            for jid in local:
+                fext[jid] = self._zero_force
+        # planar mechanism: joint axes along y, points and forces in (x, z)
+        J = data.J  # world-frame joint Jacobians (filled by the call above)
+        Ca = np.array(C)
+        W = np.array(ws)
+        masks = self._tip_masks if len(jids) == 2 else self._support_masks[jids]
+        Wy = J[4] * masks  # angular velocity (y) of each loaded body, (k, nv)
+        LX = J[0] * masks + Wy * Ca[:, 2:3]  # linear Jacobian of c: v_O + omega x c
+        LZ = J[2] * masks - Wy * Ca[:, 0:1]
+        # remove Pinocchio's turning of body-fixed forces: + J_c^T (w x omega)
+        dtau += (LZ * W[:, 0:1] - LX * W[:, 1:2]).T @ Wy
+
+        return dtau, tau, LX, LZ, C, fpx, fpz
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, nq={self.nq}, closures={len(self.constraint_models)})"
+
+
+def load(name: str = "rmin") -> Robot:
+    """Load a built-in robot: ``"rmin"``, ``"rmin_plus"`` or ``"fivebar"``.
+
+    The URDF and the closure sidecar are generated from :mod:`rmin_pin.robots.parameters`
+    (they equal the committed files under ``urdf/``, a test checks it).
+    """
+    params = robot_parameters(name)
+    return Robot(params, urdf_string(params), closure_sidecar(params))
+
+
+def load_files(urdf_path: str | Path, sidecar_path: str | Path | None = None) -> Robot:
+    """Load a robot from a URDF file and its ``.closures.json`` sidecar.
+
+    Raises
+    ------
+    ModelError
+        If a file is missing or malformed.
+    """
+    urdf_path = Path(urdf_path)
+    if sidecar_path is None:
+        sidecar_path = urdf_path.with_suffix(".closures.json")
+    try:
+        urdf = urdf_path.read_text()
+        sidecar = json.loads(Path(sidecar_path).read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ModelError(f"cannot read robot files {urdf_path}, {sidecar_path}: {exc}") from exc
+    return Robot(parameters_from_sidecar(sidecar), urdf, sidecar)
+

@@ -1,0 +1,848 @@
+"""Independent, hand-derived Lagrange model of R-Min and of the equivalent five-bar.
+
+This module is the test oracle of the Pinocchio-based models of the package: it does
+**not** import Pinocchio. Everything is derived here from first principles with SymPy
+(positions of the centres of mass, their velocities, the kinetic energy
+``E = sum_b (m_b v_Sb . v_Sb + J_b omega_b^2) / 2`` and the potential energy of
+Appendix A), then lambdified to NumPy once per robot structure and bound to a
+parameter set (:class:`rmin_pin.robots.parameters.RobotParameters`) through an ``lru_cache``.
+
+Coordinates (``READING.md``)
+----------------------------
+Plane (x, z), z up, gravity ``-g`` along z, ``O11 = (-b, 0)``, ``O21 = (+b, 0)``,
+relative joint angles: link (i, j) has direction
+``u_ij = (cos sum_{k<=j} q_ik, sin sum_{k<=j} q_ik)`` (Eq. 1).
+
+* **R-Min**, full ("tree") coordinates
+  ``q_full = [q11, q12, q13, q21, q22, q23, q4, rho]`` with ``p = rho e(q4)``,
+  ``e(q4) = (cos q4, sin q4)``. The two legs and the preload bar are three open
+  chains; the loops are closed by the constraints (Eq. 1)
+  ``phi_i = O_i1 + l_i1 u_i1 + l_i2 u_i2 + l_i3 u_i3 - p = 0`` (``phi`` in R^4).
+  The preload rod (link 4) has its centre of mass at ``S4 = p - l_S4 e(q4)`` and
+  rotates with ``q4``; the sleeve (link 5) rotates about A with ``q4``, its centre of
+  mass at ``l_S5 e(q4)``. The spring energy is ``Us = kt (l4 - rho - l0)^2 / 2``
+  (Eq. A7).
+  Generalised coordinates of Eqs. (17)-(19): ``qg = [q11, q21, q12, q22]``
+  (``qa = [q11, q21]``, ``qu = [q12, q22]``); dependent coordinates
+  ``qc = [q13, q23, x, z]`` (in the tree: ``q13, q23, q4, rho``).
+* **Five-bar**, ``q_full = [q11, q12, q21, q22]``, constraint
+  ``phi = tip_1 - tip_2 = 0`` (R^2), ``qg = [q11, q21]``, dependent
+  ``[q12, q22, x, z]`` with ``P = O11 + l11 u11 + l12 u12``.
+
+Dynamics (Eqs. 17-19)
+---------------------
+With the velocity map ``S(qg)``, ``q_full' = S qg'`` (from ``J_phi S = 0``), the
+constrained Lagrange equations of the tree ``M_f q'' + C_f(q, q') q' + grad U =
+Q + J_phi^T lambda`` projected on ``S`` give::
+
+    M(qg) = S^T M_f S
+    c(qg, qg') = S^T (M_f S' qg' + C_f q' + grad U)
+    [tau; 0] = M qg'' + c      (R-Min, tau on q11 and q21),
+    tau = M qg'' + c           (five-bar).
+
+Closure branch
+--------------
+``closure`` solves the loop in closed form. The point of each leg that is fixed by
+``qg`` (``O_i3`` for R-Min, the elbows ``O_i2`` for the five-bar) is known; ``P`` is
+an intersection of the two circles of radii ``l_13, l_23`` (five-bar:
+``l_12, l_22``) about these points. The branch kept is the intersection on the
+**right** of the directed line from the leg-1 centre to the leg-2 centre, i.e.
+``P = c1 + a d + h n`` with ``d`` the unit vector from ``c1`` to ``c2`` and
+``n = (d_z, -d_x)`` (``d`` rotated by -90 deg), ``h >= 0``. With leg 1 on the left
+this is the intersection *below* the line: the working mode of Fig. 2(a) (P hanging
+down, R-Min distal links nearly aligned with ``|q_i3| < pi/2``, five-bar elbows out),
+and it is continuous across the whole working mode.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from functools import cache, lru_cache
+from types import MappingProxyType
+from typing import Literal, NamedTuple
+
+import numpy as np
+import sympy as sp
+from sympy.simplify.fu import TR8
+
+from rmin_pin.errors import ClosureError, SingularityError
+from rmin_pin.robots.parameters import GRAVITY, RobotParameters
+
+__all__ = [
+    "Kind",
+    "SymbolicModel",
+    "ReducedDynamics",
+    "NumericModel",
+    "symbolic_model",
+    "numeric_model",
+    "model_kind",
+    "appendix_b_e4",
+    "e4_cartesian_first_principles",
+    "full_mass_matrix",
+    "kinetic_energy",
+    "potential_energy",
+    "potential_gradient",
+    "coriolis_vector",
+    "coriolis_matrix",
+    "constraints",
+    "constraint_jacobian",
+    "closure",
+    "dependent_coordinates",
+    "velocity_map",
+    "velocity_map_dot",
+    "reduced_dynamics",
+    "total_energy",
+    "forward_dynamics",
+]
+
+Kind = Literal["rmin", "fivebar"]
+
+# Indices of qg and of the dependent tree coordinates inside q_full.
+_G_IDX: dict[str, tuple[int, ...]] = {"rmin": (0, 3, 1, 4), "fivebar": (0, 2)}
+_D_IDX: dict[str, tuple[int, ...]] = {"rmin": (2, 5, 6, 7), "fivebar": (1, 3)}
+_N_FULL: dict[str, int] = {"rmin": 8, "fivebar": 4}
+_G_IDX_ARRAY = {k: np.array(v) for k, v in _G_IDX.items()}
+_D_IDX_ARRAY = {k: np.array(v) for k, v in _D_IDX.items()}
+_S_TEMPLATE = {k: np.eye(_N_FULL[k])[:, _G_IDX[k]] for k in _G_IDX}  # identity rows of qg
+_MAX_CONDITION = 1e12  # 1-norm condition number of J_d beyond which S is refused
+
+
+# ---------------------------------------------------------------------------
+# Symbolic derivation
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class SymbolicModel:
+    """First-principles symbolic model of one robot structure (Appendices A and B).
+
+    All expressions are in the full (tree) coordinates ``q`` and rates ``dq`` and in
+    the symbolic parameters ``parameters`` (lengths ``l_ij``, masses ``m_ij``,
+    inertias ``J_ij`` about the centres of mass, COM distances ``lS_ij``, ``b``,
+    ``g`` and, for R-Min, ``m4, J4, lS4, l4, m5, J5, lS5, kt, l0``).
+
+    Attributes
+    ----------
+    kind : {"rmin", "fivebar"}
+        The structure.
+    q, dq : tuple of sympy.Symbol
+        Full coordinates and their rates.
+    parameters : tuple of sympy.Symbol
+        Parameter symbols, in the order of :func:`_parameter_values`.
+    com_positions : Mapping[str, sympy.ImmutableMatrix]
+        Centre of mass ``S_b`` of each body ``b`` ("11", ..., "23", "4", "5").
+    kinetic_energies : Mapping[str, sympy.Expr]
+        ``E_b = (m_b v_Sb . v_Sb + J_b omega_b^2) / 2`` (Appendix B, B1-B5, derived).
+    potential_energies : Mapping[str, sympy.Expr]
+        Gravity ``U_b = g m_b z_Sb`` (A1-A5) and, for R-Min, ``"spring"`` (A7).
+    kinetic : sympy.Expr
+        Total kinetic energy (B6).
+    potential : sympy.Expr
+        Total potential energy, gravity and spring (A6 + A7).
+    mass_matrix : sympy.ImmutableMatrix
+        ``M_f = d^2 E / d dq^2``.
+    christoffel_matrix : sympy.ImmutableMatrix
+        ``C_f`` with ``C_kj = sum_i Gamma_kij dq_i`` (Christoffel symbols of the
+        first kind of ``M_f``), so that ``dM_f/dt - 2 C_f`` is skew-symmetric.
+    coriolis : sympy.ImmutableMatrix
+        ``C_f dq`` (Coriolis and centrifugal vector).
+    potential_gradient : sympy.ImmutableMatrix
+        ``grad_q U``.
+    phi : sympy.ImmutableMatrix
+        Loop-closure constraints (Eq. 1; five-bar ``tip1 - tip2``).
+    phi_jacobian : sympy.ImmutableMatrix
+        ``J_phi = d phi / d q``.
+    phi_gamma : sympy.ImmutableMatrix
+        ``dJ_phi/dt dq = d(J_phi dq)/dq dq`` (so that ``J_phi q'' = -phi_gamma``).
+    """
+
+    kind: str
+    q: tuple[sp.Symbol, ...]
+    dq: tuple[sp.Symbol, ...]
+    parameters: tuple[sp.Symbol, ...]
+    com_positions: Mapping[str, sp.ImmutableMatrix]
+    kinetic_energies: Mapping[str, sp.Expr]
+    potential_energies: Mapping[str, sp.Expr]
+    kinetic: sp.Expr
+    potential: sp.Expr
+    mass_matrix: sp.ImmutableMatrix
+    christoffel_matrix: sp.ImmutableMatrix
+    coriolis: sp.ImmutableMatrix
+    potential_gradient: sp.ImmutableMatrix
+    phi: sp.ImmutableMatrix
+    phi_jacobian: sp.ImmutableMatrix
+    phi_gamma: sp.ImmutableMatrix
+
+    def symbol(self, name: str) -> sp.Symbol:
+        """The parameter or coordinate symbol called ``name`` (e.g. ``"lS4"``)."""
+        for s in (*self.parameters, *self.q, *self.dq):
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+
+def _leg_symbols(n_links: int) -> list[list[tuple[sp.Symbol, ...]]]:
+    """``[i][j] -> (l, m, J, lS)`` symbols of link (i+1, j+1)."""
+    return [
+        [
+            sp.symbols(f"l{i}{j} m{i}{j} J{i}{j} lS{i}{j}", positive=True)
+            for j in range(1, n_links + 1)
+        ]
+        for i in (1, 2)
+    ]
+
+
+def _time_derivative(expr: sp.Expr | sp.Matrix, q: tuple, dq: tuple) -> sp.Expr | sp.Matrix:
+    """Chain rule ``d expr/dt = sum_k d expr/dq_k dq_k`` (``expr`` without rates)."""
+    start = sp.zeros(*expr.shape) if isinstance(expr, sp.MatrixBase) else sp.Integer(0)
+    return sum((sp.diff(expr, qk) * dqk for qk, dqk in zip(q, dq, strict=True)), start)
+
+
+@cache
+def symbolic_model(kind: Kind) -> SymbolicModel:
+    """Derive the symbolic Lagrange model of ``kind`` from first principles.
+
+    The kinetic energy of every body is built from the velocity of its centre of mass
+    and its angular rate, ``E_b = (m_b v_Sb . v_Sb + J_b omega_b^2) / 2``
+    (Appendix B), the gravity energy from the height of its centre of mass
+    (Appendix A, A1-A5), and the spring energy from (A7). The printed formulas are not
+    used here; see :func:`appendix_b_e4` and the tests for the comparison.
+
+    Parameters
+    ----------
+    kind : {"rmin", "fivebar"}
+
+    Returns
+    -------
+    SymbolicModel
+    """
+    if kind not in ("rmin", "fivebar"):
+        raise ValueError(f"kind must be 'rmin' or 'fivebar', got {kind!r}")
+    n_links = 3 if kind == "rmin" else 2
+    legs = _leg_symbols(n_links)
+    b, g = sp.symbols("b g", positive=True)
+
+    ids = range(1, n_links + 1)
+    leg_q = [[sp.Symbol(f"q{i}{j}", real=True) for j in ids] for i in (1, 2)]
+    leg_dq = [[sp.Symbol(f"dq{i}{j}", real=True) for j in ids] for i in (1, 2)]
+    q: list[sp.Symbol] = [*leg_q[0], *leg_q[1]]
+    dq: list[sp.Symbol] = [*leg_dq[0], *leg_dq[1]]
+    params: list[sp.Symbol] = [b, g]
+    for leg in legs:
+        for link in leg:
+            params.extend(link)
+
+    com: dict[str, sp.Matrix] = {}
+    omega: dict[str, sp.Expr] = {}
+    mass: dict[str, sp.Symbol] = {}
+    inertia: dict[str, sp.Symbol] = {}
+    tips: list[sp.Matrix] = []
+    for i, (base_x, qi, dqi, leg) in enumerate(
+        zip((-b, b), leg_q, leg_dq, legs, strict=True), start=1
+    ):
+        origin = sp.Matrix([base_x, 0])
+        angle = sp.Integer(0)
+        rate = sp.Integer(0)
+        for j, (qij, dqij, (lij, m, J, lS)) in enumerate(zip(qi, dqi, leg, strict=True), start=1):
+            angle += qij
+            rate += dqij
+            u = sp.Matrix([sp.cos(angle), sp.sin(angle)])
+            name = f"{i}{j}"
+            com[name] = origin + lS * u
+            omega[name] = rate
+            mass[name] = m
+            inertia[name] = J
+            origin = origin + lij * u
+        tips.append(origin)
+
+    spring_energy = None
+    if kind == "rmin":
+        q4, rho = sp.symbols("q4 rho", real=True)
+        dq4, drho = sp.symbols("dq4 drho", real=True)
+        q += [q4, rho]
+        dq += [dq4, drho]
+        m4, J4, lS4, l4, m5, J5, lS5, kt, l0 = sp.symbols(
+            "m4 J4 lS4 l4 m5 J5 lS5 kt l0", positive=True
+        )
+        params += [m4, J4, lS4, l4, m5, J5, lS5, kt, l0]
+        e = sp.Matrix([sp.cos(q4), sp.sin(q4)])
+        p = rho * e
+        com["4"] = p - lS4 * e  # rod: COM l_S4 from P towards A, rotates with q4
+        com["5"] = lS5 * e  # sleeve: rotates about A with q4
+        omega["4"] = dq4
+        omega["5"] = dq4
+        mass["4"], inertia["4"] = m4, J4
+        mass["5"], inertia["5"] = m5, J5
+        spring_energy = kt * (l4 - rho - l0) ** 2 / 2  # (A7)
+        phi = sp.Matrix.vstack(tips[0] - p, tips[1] - p)  # Eq. (1)
+    else:
+        phi = tips[0] - tips[1]
+
+    qt, dqt = tuple(q), tuple(dq)
+    kinetic_energies: dict[str, sp.Expr] = {}
+    potential_energies: dict[str, sp.Expr] = {}
+    for name, s in com.items():
+        v = _time_derivative(s, qt, dqt)
+        # product-to-sum (TR8) then expand: cos a cos b + sin a sin b -> cos(a - b)
+        kinetic_energies[name] = sp.expand(
+            TR8(sp.expand((mass[name] * (v.T * v)[0, 0] + inertia[name] * omega[name] ** 2) / 2))
+        )
+        potential_energies[name] = g * mass[name] * s[1]
+    if spring_energy is not None:
+        potential_energies["spring"] = spring_energy
+
+    kinetic = sp.Add(*kinetic_energies.values())
+    potential = sp.Add(*potential_energies.values())
+
+    n = len(qt)
+    mass_matrix = sp.Matrix(n, n, lambda r, c: sp.diff(kinetic, dqt[r], dqt[c]))
+    dM = [mass_matrix.diff(qk) for qk in qt]
+    # Christoffel symbols of the first kind: Gamma_kij = (dM_ki/dq_j + dM_kj/dq_i - dM_ij/dq_k)/2
+    christoffel = sp.zeros(n, n)
+    for k in range(n):
+        for j in range(n):
+            christoffel[k, j] = sp.expand(
+                sum((dM[j][k, i] + dM[i][k, j] - dM[k][i, j]) * dqt[i] / 2 for i in range(n))
+            )
+    dq_vec = sp.Matrix(dqt)
+    coriolis = (christoffel * dq_vec).applyfunc(sp.expand)
+    grad_u = sp.Matrix([sp.diff(potential, qk) for qk in qt])
+    jac = phi.jacobian(qt)
+    gamma = ((jac * dq_vec).jacobian(qt) * dq_vec).applyfunc(sp.expand)
+
+    return SymbolicModel(
+        kind=kind,
+        q=qt,
+        dq=dqt,
+        parameters=tuple(params),
+        com_positions=MappingProxyType({k: sp.ImmutableMatrix(v) for k, v in com.items()}),
+        kinetic_energies=MappingProxyType(kinetic_energies),
+        potential_energies=MappingProxyType(potential_energies),
+        kinetic=kinetic,
+        potential=potential,
+        mass_matrix=sp.ImmutableMatrix(mass_matrix),
+        christoffel_matrix=sp.ImmutableMatrix(christoffel),
+        coriolis=sp.ImmutableMatrix(coriolis),
+        potential_gradient=sp.ImmutableMatrix(grad_u),
+        phi=sp.ImmutableMatrix(phi),
+        phi_jacobian=sp.ImmutableMatrix(jac),
+        phi_gamma=sp.ImmutableMatrix(gamma),
+    )
+
+
+def appendix_b_e4(form: Literal["printed", "corrected"], *, cartesian: bool = False) -> sp.Expr:
+    """Kinetic energy of the preload rod, Eq. (B4), as printed or as corrected.
+
+    Printed (signs restored)::
+
+        E4 = ((J4 + m4 lS4^2) q4'^2 + m4 x'^2 + m4 z'^2
+              - 2 m4 lS4 q4' (cos(q4) x' + sin(q4) z')) / 2
+
+    whose cross term holds the radial rate ``rho'``. Corrected (erratum of
+    ``READING.md``): the cross term is ``-2 m4 lS4 q4' (cos(q4) z' - sin(q4) x')``,
+    from ``v_S4 = p' - lS4 q4' e_perp``. The first-principles derivation of
+    :func:`symbolic_model` (``kinetic_energies["4"]``, in tree coordinates
+    ``m4 (rho'^2 + (rho - lS4)^2 q4'^2) / 2 + J4 q4'^2 / 2``) equals the corrected
+    form and differs from the printed one (``tests/test_lagrange.py``).
+
+    Parameters
+    ----------
+    form : {"printed", "corrected"}
+    cartesian : bool
+        If True, return the expression in the printed variables ``x, z, q4, dx, dz,
+        dq4``; otherwise substitute ``x = rho cos q4, z = rho sin q4`` and their rates
+        to express it in the full coordinates of :func:`symbolic_model` ("rmin").
+    """
+    sm = symbolic_model("rmin")
+    m4, J4, lS4 = sm.symbol("m4"), sm.symbol("J4"), sm.symbol("lS4")
+    q4, rho, dq4, drho = sm.symbol("q4"), sm.symbol("rho"), sm.symbol("dq4"), sm.symbol("drho")
+    x, z, dx, dz = sp.symbols("x z dx dz", real=True)
+    if form == "printed":
+        cross = sp.cos(q4) * dx + sp.sin(q4) * dz
+    elif form == "corrected":
+        cross = sp.cos(q4) * dz - sp.sin(q4) * dx
+    else:
+        raise ValueError(f"form must be 'printed' or 'corrected', got {form!r}")
+    e4 = ((J4 + m4 * lS4**2) * dq4**2 + m4 * dx**2 + m4 * dz**2 - 2 * m4 * lS4 * dq4 * cross) / 2
+    if cartesian:
+        return e4
+    subs = {
+        x: rho * sp.cos(q4),
+        z: rho * sp.sin(q4),
+        dx: drho * sp.cos(q4) - rho * dq4 * sp.sin(q4),
+        dz: drho * sp.sin(q4) + rho * dq4 * sp.cos(q4),
+    }
+    return sp.expand(e4.subs(subs))
+
+
+def e4_cartesian_first_principles() -> sp.Expr:
+    """E4 from first principles in the printed variables ``(x, z, q4)`` of (B4).
+
+    ``S4 = (x, z) - lS4 (cos q4, sin q4)``, ``omega_4 = q4'``; x, z, q4 are treated
+    as independent symbols, as in the printed formula.
+    """
+    sm = symbolic_model("rmin")
+    m4, J4, lS4 = sm.symbol("m4"), sm.symbol("J4"), sm.symbol("lS4")
+    q4, dq4 = sm.symbol("q4"), sm.symbol("dq4")
+    x, z, dx, dz = sp.symbols("x z dx dz", real=True)
+    s4 = sp.Matrix([x, z]) - lS4 * sp.Matrix([sp.cos(q4), sp.sin(q4)])
+    v = _time_derivative(s4, (x, z, q4), (dx, dz, dq4))
+    return sp.expand((m4 * (v.T * v)[0, 0] + J4 * dq4**2) / 2)
+
+
+# ---------------------------------------------------------------------------
+# Numeric model
+# ---------------------------------------------------------------------------
+
+
+def model_kind(params: RobotParameters) -> Kind:
+    """``"rmin"`` (3 links per leg and a preload bar) or ``"fivebar"`` (2, none).
+
+    Raises
+    ------
+    TypeError
+        If ``params`` is not a :class:`RobotParameters`.
+    ValueError
+        If the structure is neither.
+    """
+    if not isinstance(params, RobotParameters):
+        raise TypeError(f"params must be RobotParameters, got {type(params).__name__}")
+    n = [len(leg) for leg in params.legs]
+    if params.preload is not None and n == [3, 3]:
+        return "rmin"
+    if params.preload is None and n == [2, 2]:
+        return "fivebar"
+    raise ValueError(
+        f"robot {params.name!r}: unsupported structure (links per leg {n}, "
+        f"preload {'yes' if params.preload is not None else 'no'})"
+    )
+
+
+def _parameter_values(params: RobotParameters) -> tuple[float, ...]:
+    """Numbers of ``params`` in the order of ``symbolic_model(kind).parameters``."""
+    values: list[float] = [params.base_half_width, GRAVITY]
+    for leg in params.legs:
+        for link in leg:
+            values += [link.length, link.mass, link.inertia, link.com]
+    if params.preload is not None:
+        rod, sleeve, spring = params.preload.rod, params.preload.sleeve, params.preload.spring
+        values += [rod.mass, rod.inertia, rod.com, rod.length]
+        values += [sleeve.mass, sleeve.inertia, sleeve.com, spring.kt, spring.free_length]
+    return tuple(float(v) for v in values)
+
+
+@cache
+def _lambdified(kind: Kind) -> dict[str, Callable]:
+    sm = symbolic_model(kind)
+    args_q = [list(sm.q), list(sm.parameters)]
+    args_qdq = [list(sm.q), list(sm.dq), list(sm.parameters)]
+    kw = {"modules": "numpy", "cse": True}
+    return {
+        "M": sp.lambdify(args_q, sm.mass_matrix, **kw),
+        "T": sp.lambdify(args_qdq, sm.kinetic, **kw),
+        "U": sp.lambdify(args_q, sm.potential, **kw),
+        "gradU": sp.lambdify(args_q, sm.potential_gradient, **kw),
+        "h": sp.lambdify(args_qdq, sm.coriolis, **kw),
+        "C": sp.lambdify(args_qdq, sm.christoffel_matrix, **kw),
+        "phi": sp.lambdify(args_q, sm.phi, **kw),
+        "Jphi": sp.lambdify(args_q, sm.phi_jacobian, **kw),
+        "gamma": sp.lambdify(args_qdq, sm.phi_gamma, **kw),
+        # everything the reduced dynamics needs, in one call with shared subexpressions
+        "dyn": sp.lambdify(
+            args_qdq,
+            (sm.mass_matrix, sm.coriolis, sm.potential_gradient, sm.phi_gamma),
+            **kw,
+        ),
+    }
+
+
+@dataclass(frozen=True)
+class NumericModel:
+    """Lambdified model bound to one parameter set (cached by :func:`numeric_model`).
+
+    Attributes
+    ----------
+    params : RobotParameters
+    kind : {"rmin", "fivebar"}
+    values : tuple of float
+        Parameter values in the order of ``symbolic_model(kind).parameters``.
+    """
+
+    params: RobotParameters
+    kind: str
+    values: tuple[float, ...]
+
+    @property
+    def n_full(self) -> int:
+        return _N_FULL[self.kind]
+
+    @property
+    def n_g(self) -> int:
+        return len(_G_IDX[self.kind])
+
+    def _f(self, name: str) -> Callable:
+        return _lambdified(self.kind)[name]  # type: ignore[arg-type]
+
+
+@lru_cache(maxsize=32)
+def numeric_model(params: RobotParameters) -> NumericModel:
+    """The numeric model of ``params`` (cached on the frozen parameters).
+
+    Raises
+    ------
+    TypeError, ValueError
+        See :func:`model_kind`.
+    """
+    kind = model_kind(params)
+    _lambdified(kind)
+    return NumericModel(params=params, kind=kind, values=_parameter_values(params))
+
+
+def _vector(x: object, n: int, name: str) -> np.ndarray:
+    a = np.asarray(x, dtype=float)
+    if a.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+    return a
+
+
+def _as_array(x: object, shape: tuple[int, ...]) -> np.ndarray:
+    return np.asarray(x, dtype=float).reshape(shape)
+
+
+# ----- full (tree) coordinates ------------------------------------------------
+
+
+def full_mass_matrix(params: RobotParameters, q_full: np.ndarray) -> np.ndarray:
+    """Tree mass matrix ``M_f(q_full)`` with ``E = q_full'^T M_f q_full' / 2`` (Appendix B).
+
+    Parameters
+    ----------
+    params : RobotParameters
+    q_full : array_like, shape (8,) for R-Min, (4,) for the five-bar
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, n)
+    """
+    m = numeric_model(params)
+    q = _vector(q_full, m.n_full, "q_full")
+    return _as_array(m._f("M")(q, m.values), (m.n_full, m.n_full))
+
+
+def kinetic_energy(params: RobotParameters, q_full: np.ndarray, dq_full: np.ndarray) -> float:
+    """Total kinetic energy (B6) in full coordinates [J]."""
+    m = numeric_model(params)
+    q = _vector(q_full, m.n_full, "q_full")
+    dq = _vector(dq_full, m.n_full, "dq_full")
+    return float(m._f("T")(q, dq, m.values))
+
+
+def potential_energy(params: RobotParameters, q_full: np.ndarray) -> float:
+    """Potential energy, gravity (A1-A6) plus spring (A7), in full coordinates [J].
+
+    The zero of gravity energy is the height of the motor axes (z = 0).
+    """
+    m = numeric_model(params)
+    q = _vector(q_full, m.n_full, "q_full")
+    return float(m._f("U")(q, m.values))
+
+
+def potential_gradient(params: RobotParameters, q_full: np.ndarray) -> np.ndarray:
+    """``grad_q U`` in full coordinates (gravity and spring)."""
+    m = numeric_model(params)
+    q = _vector(q_full, m.n_full, "q_full")
+    return _as_array(m._f("gradU")(q, m.values), (m.n_full,))
+
+
+def coriolis_vector(params: RobotParameters, q_full: np.ndarray, dq_full: np.ndarray) -> np.ndarray:
+    """Coriolis and centrifugal vector ``C_f(q, q') q'`` of the tree."""
+    m = numeric_model(params)
+    q = _vector(q_full, m.n_full, "q_full")
+    dq = _vector(dq_full, m.n_full, "dq_full")
+    return _as_array(m._f("h")(q, dq, m.values), (m.n_full,))
+
+
+def coriolis_matrix(params: RobotParameters, q_full: np.ndarray, dq_full: np.ndarray) -> np.ndarray:
+    """Christoffel matrix ``C_f(q, q')`` (``dM_f/dt - 2 C_f`` is skew-symmetric)."""
+    m = numeric_model(params)
+    q = _vector(q_full, m.n_full, "q_full")
+    dq = _vector(dq_full, m.n_full, "dq_full")
+    return _as_array(m._f("C")(q, dq, m.values), (m.n_full, m.n_full))
+
+
+def constraints(params: RobotParameters, q_full: np.ndarray) -> np.ndarray:
+    """Loop-closure constraints ``phi(q_full)`` (Eq. 1; five-bar ``tip1 - tip2``)."""
+    m = numeric_model(params)
+    q = _vector(q_full, m.n_full, "q_full")
+    n_c = m.n_full - m.n_g
+    return _as_array(m._f("phi")(q, m.values), (n_c,))
+
+
+def constraint_jacobian(params: RobotParameters, q_full: np.ndarray) -> np.ndarray:
+    """``J_phi = d phi / d q_full``, shape (4, 8) for R-Min, (2, 4) for the five-bar."""
+    m = numeric_model(params)
+    q = _vector(q_full, m.n_full, "q_full")
+    n_c = m.n_full - m.n_g
+    return _as_array(m._f("Jphi")(q, m.values), (n_c, m.n_full))
+
+
+# ----- closure and velocity map ------------------------------------------------
+
+
+def _wrap(a: float) -> float:
+    """Angle in [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _circle_intersection(
+    c1: tuple[float, float], r1: float, c2: tuple[float, float], r2: float, qg: np.ndarray
+) -> tuple[float, float]:
+    """Intersection of circles (c1, r1), (c2, r2) on the right of c1 -> c2."""
+    dx, dz = c2[0] - c1[0], c2[1] - c1[1]
+    d = math.hypot(dx, dz)
+    tol = 1e-12 * (r1 + r2)
+    if d <= tol or d > r1 + r2 + tol or d < abs(r1 - r2) - tol:
+        raise ClosureError(
+            f"loop closure has no solution at qg={np.array2string(qg, precision=6)}: "
+            f"circles of radii {r1:g} and {r2:g} m with centres {d:.6g} m apart do not intersect"
+        )
+    ex, ez = dx / d, dz / d
+    a = (r1 * r1 - r2 * r2 + d * d) / (2.0 * d)
+    h = math.sqrt(max(r1 * r1 - a * a, 0.0))
+    return c1[0] + a * ex + h * ez, c1[1] + a * ez - h * ex
+
+
+def closure(params: RobotParameters, qg: np.ndarray) -> np.ndarray:
+    """Closed-form loop closure: full coordinates from the generalised ones.
+
+    R-Min: ``qg = [q11, q21, q12, q22]`` (Eqs. 17-19) gives ``O_13`` and ``O_23``;
+    ``P`` is the intersection of the circles of radius ``l_13`` about ``O_13`` and
+    ``l_23`` about ``O_23`` on the right of ``O_13 -> O_23`` (below it: working mode
+    of Fig. 2(a)); then ``q_i3 = atan2(P - O_i3) - (q_i1 + q_i2)`` in [-pi, pi),
+    ``q4 = atan2(z, x)``, ``rho = |P|``. Five-bar: ``qg = [q11, q21]``, circles of
+    radius ``l_12, l_22`` about the elbows ``O_12, O_22``, same branch rule.
+
+    Parameters
+    ----------
+    params : RobotParameters
+    qg : array_like, shape (4,) (R-Min) or (2,) (five-bar)
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[q11, q12, q13, q21, q22, q23, q4, rho]`` or ``[q11, q12, q21, q22]``;
+        the ``qg`` entries are returned unchanged (not wrapped).
+
+    Raises
+    ------
+    ValueError
+        Wrong shape or non-finite input.
+    ClosureError
+        The circles do not intersect, or P falls on A (R-Min); the message names qg.
+    """
+    m = numeric_model(params)
+    qg = _vector(qg, m.n_g, "qg")
+    b = params.base_half_width
+    legs = params.legs
+    if m.kind == "rmin":
+        q11, q21, q12, q22 = qg
+        centres = []
+        for base_x, qa, qu, leg in ((-b, q11, q12, legs[0]), (b, q21, q22, legs[1])):
+            ox = base_x + leg[0].length * math.cos(qa) + leg[1].length * math.cos(qa + qu)
+            oz = leg[0].length * math.sin(qa) + leg[1].length * math.sin(qa + qu)
+            centres.append((ox, oz))
+        x, z = _circle_intersection(
+            centres[0], legs[0][2].length, centres[1], legs[1][2].length, qg
+        )
+        rho = math.hypot(x, z)
+        if rho <= 1e-12:
+            raise ClosureError(f"loop closure at qg={qg.tolist()} puts P on A (rho = 0)")
+        q13 = _wrap(math.atan2(z - centres[0][1], x - centres[0][0]) - (q11 + q12))
+        q23 = _wrap(math.atan2(z - centres[1][1], x - centres[1][0]) - (q21 + q22))
+        return np.array([q11, q12, q13, q21, q22, q23, math.atan2(z, x), rho])
+    q11, q21 = qg
+    e1 = (-b + legs[0][0].length * math.cos(q11), legs[0][0].length * math.sin(q11))
+    e2 = (b + legs[1][0].length * math.cos(q21), legs[1][0].length * math.sin(q21))
+    x, z = _circle_intersection(e1, legs[0][1].length, e2, legs[1][1].length, qg)
+    q12 = _wrap(math.atan2(z - e1[1], x - e1[0]) - q11)
+    q22 = _wrap(math.atan2(z - e2[1], x - e2[0]) - q21)
+    return np.array([q11, q12, q21, q22])
+
+
+def dependent_coordinates(params: RobotParameters, qg: np.ndarray) -> np.ndarray:
+    """Dependent coordinates ``qc`` of Eqs. (17)-(19) from the closure.
+
+    R-Min ``[q13, q23, x, z]``; five-bar ``[q12, q22, x, z]``.
+    """
+    m = numeric_model(params)
+    q = closure(params, qg)
+    if m.kind == "rmin":
+        return np.array([q[2], q[5], q[7] * math.cos(q[6]), q[7] * math.sin(q[6])])
+    leg = params.legs[0]
+    x = -params.base_half_width + leg[0].length * math.cos(q[0])
+    x += leg[1].length * math.cos(q[0] + q[1])
+    z = leg[0].length * math.sin(q[0]) + leg[1].length * math.sin(q[0] + q[1])
+    return np.array([q[1], q[3], x, z])
+
+
+def _dependent_inverse(m: NumericModel, jac: np.ndarray, qg: np.ndarray) -> np.ndarray:
+    """``J_d^{-1}``, ``J_d`` the dependent columns of ``J_phi`` (type-2 check)."""
+    jd = jac[:, _D_IDX_ARRAY[m.kind]]
+    try:
+        inv = np.linalg.inv(jd)
+    except np.linalg.LinAlgError:
+        inv = np.full_like(jd, np.inf)
+    cond = np.abs(jd).sum(axis=0).max() * np.abs(inv).sum(axis=0).max()
+    if not cond < _MAX_CONDITION:
+        raise SingularityError(
+            f"type-2 (parallel) singularity at qg={qg.tolist()}: the dependent block of "
+            f"J_phi is singular (condition number {cond:.3g})"
+        )
+    return inv
+
+
+def _velocity_map_from_jacobian(
+    m: NumericModel, jac: np.ndarray, qg: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(S, J_d^{-1})`` from ``J_phi``."""
+    inv = _dependent_inverse(m, jac, qg)
+    s = _S_TEMPLATE[m.kind].copy()
+    s[_D_IDX_ARRAY[m.kind], :] = -inv @ jac[:, _G_IDX_ARRAY[m.kind]]
+    return s, inv
+
+
+def velocity_map(params: RobotParameters, qg: np.ndarray) -> np.ndarray:
+    """Velocity map ``S(qg)`` with ``q_full' = S qg'`` (Eqs. 17-19).
+
+    From ``J_phi S = 0``: the rows of ``qg`` in ``S`` are the identity and the
+    dependent rows are ``-J_d^{-1} J_g``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (8, 4) for R-Min, (4, 2) for the five-bar
+
+    Raises
+    ------
+    ValueError, ClosureError
+        See :func:`closure`.
+    SingularityError
+        At a type-2 singularity (dependent block of ``J_phi`` singular).
+    """
+    m = numeric_model(params)
+    q = closure(params, qg)
+    jac = _as_array(m._f("Jphi")(q, m.values), (m.n_full - m.n_g, m.n_full))
+    return _velocity_map_from_jacobian(m, jac, np.asarray(qg, dtype=float))[0]
+
+
+def velocity_map_dot(params: RobotParameters, qg: np.ndarray, dqg: np.ndarray) -> np.ndarray:
+    """``S'(qg, qg') qg'``: the velocity-independent part of ``q_full''``.
+
+    ``q_full'' = S qg'' + S' qg'`` where the qg rows of ``S' qg'`` vanish and the
+    dependent rows are ``-J_d^{-1} (J_phi' q_full')`` (second derivative of phi = 0).
+    """
+    m = numeric_model(params)
+    qg_a = _vector(qg, m.n_g, "qg")
+    dqg_a = _vector(dqg, m.n_g, "dqg")
+    q = closure(params, qg_a)
+    nc = m.n_full - m.n_g
+    jac = _as_array(m._f("Jphi")(q, m.values), (nc, m.n_full))
+    s, inv = _velocity_map_from_jacobian(m, jac, qg_a)
+    gamma = _as_array(m._f("gamma")(q, s @ dqg_a, m.values), (nc,))
+    out = np.zeros(m.n_full)
+    out[_D_IDX_ARRAY[m.kind]] = -inv @ gamma
+    return out
+
+
+class ReducedDynamics(NamedTuple):
+    """Reduced dynamic model (Eqs. 17-19): ``[tau; 0] = M qg'' + c``.
+
+    Attributes
+    ----------
+    M : numpy.ndarray
+        ``S^T M_f S`` (4x4 R-Min, 2x2 five-bar), symmetric positive definite.
+    c : numpy.ndarray
+        ``S^T (M_f S' qg' + C_f q' + grad U)``: Coriolis, centrifugal, gravity and
+        spring terms.
+    """
+
+    M: np.ndarray
+    c: np.ndarray
+
+
+def _reduced(m: NumericModel, qg: np.ndarray, dqg: np.ndarray) -> tuple[np.ndarray, ...]:
+    n, ng = m.n_full, m.n_g
+    nc = n - ng
+    q = closure(m.params, qg)
+    f = m._f("dyn")
+    jac = _as_array(m._f("Jphi")(q, m.values), (nc, n))
+    s, inv = _velocity_map_from_jacobian(m, jac, qg)
+    dq = s @ dqg
+    mf, h, grad_u, gamma = f(q, dq, m.values)
+    mf = _as_array(mf, (n, n))
+    sdot_dqg = np.zeros(n)
+    sdot_dqg[_D_IDX_ARRAY[m.kind]] = -inv @ _as_array(gamma, (nc,))
+    big_m = s.T @ mf @ s
+    c = s.T @ (mf @ sdot_dqg + _as_array(h, (n,)) + _as_array(grad_u, (n,)))
+    return 0.5 * (big_m + big_m.T), c, q, dq
+
+
+def reduced_dynamics(params: RobotParameters, qg: np.ndarray, dqg: np.ndarray) -> ReducedDynamics:
+    """Reduced dynamic model of Eqs. (17)-(19) in the generalised coordinates.
+
+    Parameters
+    ----------
+    params : RobotParameters
+    qg, dqg : array_like
+        R-Min ``[q11, q21, q12, q22]`` and rates (shape (4,)); five-bar
+        ``[q11, q21]`` (shape (2,)).
+
+    Returns
+    -------
+    ReducedDynamics
+        ``(M, c)`` with ``[tau1, tau2, 0, 0] = M qg'' + c`` for R-Min and
+        ``tau = M qg'' + c`` for the five-bar.
+
+    Raises
+    ------
+    ValueError, ClosureError, SingularityError
+    """
+    m = numeric_model(params)
+    qg_a = _vector(qg, m.n_g, "qg")
+    dqg_a = _vector(dqg, m.n_g, "dqg")
+    big_m, c, _, _ = _reduced(m, qg_a, dqg_a)
+    return ReducedDynamics(big_m, c)
+
+
+def forward_dynamics(
+    params: RobotParameters, qg: np.ndarray, dqg: np.ndarray, tau: np.ndarray | None = None
+) -> np.ndarray:
+    """``qg''`` from Eq. (17) for motor torques ``tau`` (shape (2,), default zero).
+
+    The generalised force is ``[tau1, tau2, 0, 0]`` for R-Min (the joints O_i2, O_i3
+    are passive, the preload forces are in ``c``) and ``tau`` for the five-bar.
+    """
+    m = numeric_model(params)
+    qg_a = _vector(qg, m.n_g, "qg")
+    dqg_a = _vector(dqg, m.n_g, "dqg")
+    tau_a = np.zeros(2) if tau is None else _vector(tau, 2, "tau")
+    big_m, c, _, _ = _reduced(m, qg_a, dqg_a)
+    force = np.zeros(m.n_g)
+    force[:2] = tau_a
+    if not (np.all(np.isfinite(big_m)) and np.all(np.isfinite(c))):
+        raise SingularityError(f"reduced dynamics not finite at qg={qg_a.tolist()}")
+    return np.linalg.solve(big_m, force - c)
+
+
+def total_energy(params: RobotParameters, qg: np.ndarray, dqg: np.ndarray) -> float:
+    """Kinetic (B6) plus gravity (A6) plus spring (A7) energy at ``(qg, qg')`` [J]."""
+    m = numeric_model(params)
+    qg_a = _vector(qg, m.n_g, "qg")
+    dqg_a = _vector(dqg, m.n_g, "dqg")
+    q = closure(params, qg_a)
+    jac = _as_array(m._f("Jphi")(q, m.values), (m.n_full - m.n_g, m.n_full))
+    dq = _velocity_map_from_jacobian(m, jac, qg_a)[0] @ dqg_a
+    return float(m._f("T")(q, dq, m.values) + m._f("U")(q, m.values))

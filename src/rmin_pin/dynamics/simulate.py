@@ -1,0 +1,465 @@
+"""Forward simulation of the reduced dynamic model (Eq. 19) under a torque law.
+
+The state is ``(qg, qg')`` (R-Min ``qg = [q11, q21, q12, q22]``, five-bar
+``qg = [q11, q21]``); its derivative comes from :mod:`rmin_pin.dynamics.reduced`,
+
+    qg'' = M(qg)^{-1} ([tau; 0] + S^T Q_f(q') - c(qg, qg'))          (19)
+
+with ``tau = torque(t, state)`` on the motors and ``Q_f`` the optional friction of
+the passive joints (:class:`PassiveFriction`, off by default). Two integrators:
+
+* ``method="rk4"``: classical fixed-step Runge-Kutta of order 4, step ``dt``;
+* ``method="adaptive"``: :func:`scipy.integrate.solve_ivp` (``DOP853`` by default,
+  or ``RK45``...) with tolerances ``rtol``, ``atol``, sampled every ``dt``.
+
+The state is augmented with the motor work ``int qa'^T tau dt`` and the friction work
+``int q'^T Q_f dt`` so that the energy balance
+``E(t) - E(0) = W_motor(t) + W_friction(t)`` (kinetic + gravity + spring energy
+``E``) can be checked on any trajectory (:attr:`Trajectory.energy_balance_error`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg.lapack import dposv
+
+from rmin_pin.core.robot import Robot
+from rmin_pin.dynamics.reduced import ReducedModel, reduced_model
+from rmin_pin.errors import ClosureError, ConvergenceError, SingularityError
+
+__all__ = ["State", "PassiveFriction", "Trajectory", "simulate"]
+
+
+class State(NamedTuple):
+    """State handed to a torque law ``torque(t, state)`` (read-only views)."""
+
+    qg: np.ndarray  #: generalised coordinates [rad]
+    dqg: np.ndarray  #: their rates [rad/s]
+
+
+TorqueLaw = Callable[[float, State], np.ndarray]
+
+
+@dataclass(frozen=True)
+class PassiveFriction:
+    """Viscous and smoothed Coulomb friction in the passive joints (off by default).
+
+    The friction torque of each passive joint ``k`` with relative rate ``q_k'`` is
+
+        tau_f,k = -(viscous * q_k' + coulomb * tanh(q_k' / smoothing))
+
+    (the Coulomb term is smoothed by ``tanh`` so the dynamics stays smooth for the
+    integrators). It enters Eq. (19) as the generalised force ``S^T tau_f``; its
+    power ``q'^T tau_f <= 0`` is accumulated in :attr:`Trajectory.friction_work`.
+    The paper notes (Sec. 4.1) that friction could be added to ``c`` following its
+    Ref. [34]; it gives no values, so the defaults are zero.
+
+    Attributes
+    ----------
+    viscous : float
+        Viscous coefficient [N m s/rad].
+    coulomb : float
+        Coulomb friction torque [N m].
+    smoothing : float
+        Velocity scale of the ``tanh`` smoothing [rad/s].
+    joints : tuple of str or None
+        Tree joints with friction; default the passive revolute joints of the legs,
+        ``(q12, q13, q22, q23)`` for R-Min and ``(q12, q22)`` for the five-bar. The
+        preload bar joints ``q4`` (rotation at A) and ``rho`` (rod sliding in the
+        sleeve) may be added by name.
+    """
+
+    viscous: float = 0.0  # [N m s/rad]
+    coulomb: float = 0.0  # [N m]
+    smoothing: float = 1e-2  # [rad/s]
+    joints: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("viscous", "coulomb"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"PassiveFriction.{name} must be finite and >= 0, got {v}")
+        if not (math.isfinite(self.smoothing) and self.smoothing > 0.0):
+            raise ValueError(f"PassiveFriction.smoothing must be > 0, got {self.smoothing}")
+
+    @property
+    def active(self) -> bool:
+        return self.viscous > 0.0 or self.coulomb > 0.0
+
+    def joint_indices(self, robot: Robot) -> np.ndarray:
+        """Tree indices of the joints with friction (validated against ``robot``)."""
+        names = self.joints
+        if names is None:
+            names = ("q12", "q13", "q22", "q23") if robot.underactuated else ("q12", "q22")
+        unknown = [n for n in names if n not in robot.coordinate_names]
+        if unknown or any(n in ("q11", "q21") for n in names):
+            raise ValueError(
+                f"PassiveFriction.joints {list(names)}: {unknown or 'q11/q21'} not passive "
+                f"joints of {robot.name} (passive: "
+                f"{[n for n in robot.coordinate_names if n not in ('q11', 'q21')]})"
+            )
+        return np.array([robot.coordinate_names.index(n) for n in names])
+
+    def torque(self, rates: np.ndarray) -> np.ndarray:
+        """Friction torques for the joint rates ``rates`` [N m]."""
+        return -(self.viscous * rates + self.coulomb * np.tanh(rates / self.smoothing))
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A simulated trajectory sampled at times ``t`` (N samples).
+
+    Attributes
+    ----------
+    robot : str
+        Name of the robot.
+    method : str
+        ``"rk4"`` or ``"adaptive:<scipy method>"``.
+    t : numpy.ndarray
+        Sample times (N,) [s].
+    qg, dqg, ddqg : numpy.ndarray
+        Generalised coordinates, rates and accelerations (N, ng).
+    tau : numpy.ndarray
+        Motor torques applied (N, 2) [N m].
+    q, dq : numpy.ndarray
+        Full tree configuration and rates (N, nq), ``Robot.coordinate_names`` order.
+    qc : numpy.ndarray
+        Dependent coordinates (N, 4): ``[q13, q23, x, z]`` (R-Min) or
+        ``[q12, q22, x, z]`` (five-bar).
+    p : numpy.ndarray
+        End-effector P (N, 2) [m].
+    kinetic, gravity, spring : numpy.ndarray
+        Kinetic (B6), gravity (A1-A6, zero at z = 0) and spring (A7) energies (N,) [J].
+    motor_work, friction_work : numpy.ndarray
+        Work of the motors and of the passive-joint friction since t = 0 (N,) [J].
+    n_evaluations : int
+        Evaluations of the reduced dynamics during the integration.
+    wall_time : float
+        Wall-clock time of the integration and sampling [s].
+    cpu_time : float
+        CPU time of this process for the same work [s] (insensitive to other load).
+    """
+
+    robot: str
+    method: str
+    t: np.ndarray
+    qg: np.ndarray
+    dqg: np.ndarray
+    ddqg: np.ndarray
+    tau: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    qc: np.ndarray
+    p: np.ndarray
+    kinetic: np.ndarray
+    gravity: np.ndarray
+    spring: np.ndarray
+    motor_work: np.ndarray
+    friction_work: np.ndarray
+    n_evaluations: int
+    wall_time: float
+    cpu_time: float
+
+    @property
+    def total_energy(self) -> np.ndarray:
+        """Kinetic + gravity + spring energy (N,) [J]."""
+        return self.kinetic + self.gravity + self.spring
+
+    @property
+    def energy_balance_error(self) -> np.ndarray:
+        """``E(t) - E(0) - W_motor(t) - W_friction(t)`` (N,) [J]: zero up to integration error."""
+        e = self.total_energy
+        return e - e[0] - self.motor_work - self.friction_work
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated time over wall-clock time."""
+        return float(self.t[-1] - self.t[0]) / self.wall_time if self.wall_time > 0 else math.inf
+
+    @property
+    def cpu_real_time_factor(self) -> float:
+        """Simulated time over the CPU time of the simulation."""
+        return float(self.t[-1] - self.t[0]) / self.cpu_time if self.cpu_time > 0 else math.inf
+
+
+class _Rhs:
+    """Right-hand side of the augmented state ``y = [qg, qg', W_motor, W_friction]``."""
+
+    def __init__(self, rm: ReducedModel, torque, friction: PassiveFriction | None) -> None:
+        self.rm = rm
+        self.ng = ng = rm.ng
+        self.n_evaluations = 0
+        self._f = np.zeros(ng)
+        self._zero_tau = np.zeros(2)
+        if torque is None:
+            self._const_tau, self._law = self._zero_tau, None
+        elif callable(torque):
+            self._const_tau, self._law = None, torque
+        else:
+            tau = np.asarray(torque, dtype=float)
+            if tau.shape != (2,) or not np.all(np.isfinite(tau)):
+                raise ValueError(f"constant torque must be 2 finite values, got {tau!r}")
+            self._const_tau, self._law = tau.copy(), None
+        if friction is not None and friction.active:
+            self._fric = friction
+            self._fric_idx = friction.joint_indices(rm.robot)
+        else:
+            self._fric = None
+        self.last: tuple = ()
+
+    def _torque(self, t: float, y: np.ndarray) -> np.ndarray:
+        if self._law is None:
+            return self._const_tau
+        ng = self.ng
+        tau = np.asarray(self._law(t, State(y[:ng], y[ng : 2 * ng])), dtype=float)
+        if tau.shape != (2,):
+            raise ValueError(f"torque law returned shape {tau.shape} at t = {t:.6g} s, want (2,)")
+        if not (math.isfinite(tau[0]) and math.isfinite(tau[1])):
+            raise ValueError(f"torque law returned {tau.tolist()} at t = {t:.6g} s")
+        return tau
+
+    def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
+        ng = self.ng
+        yl = y.tolist()
+        dqg = yl[ng : 2 * ng]
+        try:
+            M, c, S, q, dq, *_ = self.rm._core(yl[:ng], dqg)
+        except (ClosureError, SingularityError) as exc:
+            raise type(exc)(f"{exc} (at t = {t:.6g} s)") from exc
+        self.n_evaluations += 1
+        tau = self._torque(t, y)
+        f = -c
+        f[0] += tau[0]
+        f[1] += tau[1]
+        p_fric = 0.0
+        if self._fric is not None:
+            idx = self._fric_idx
+            tf = self._fric.torque(dq[idx])
+            f += S[idx].T @ tf
+            p_fric = float(tf @ dq[idx])
+        _, ddqg, info = dposv(M, f)
+        if info != 0:
+            raise SingularityError(
+                f"{self.rm.name}: reduced mass matrix not positive definite at qg = "
+                f"{yl[:ng]} (t = {t:.6g} s)"
+            )
+        out = np.array(dqg + ddqg.tolist() + [tau[0] * dqg[0] + tau[1] * dqg[1], p_fric])
+        self.last = (M, q, dq, tau, ddqg)
+        return out
+
+
+def _check_positive(name: str, value: float) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    return v
+
+
+def simulate(
+    robot: Robot,
+    qg0,
+    dqg0,
+    t_final: float,
+    torque: TorqueLaw | np.ndarray | None = None,
+    method: str = "rk4",
+    dt: float = 1e-3,
+    friction: PassiveFriction | None = None,
+    rtol: float = 1e-9,
+    atol: float = 1e-11,
+    ivp_method: str = "DOP853",
+    progress: bool = False,
+) -> Trajectory:
+    """Integrate the reduced dynamics (Eq. 19) from ``(qg0, dqg0)`` over ``[0, t_final]``.
+
+    Parameters
+    ----------
+    robot : Robot
+    qg0, dqg0 : array_like
+        Initial generalised coordinates and rates, ``[q11, q21, q12, q22]`` (R-Min) or
+        ``[q11, q21]`` (five-bar) [rad, rad/s].
+    t_final : float
+        Duration [s].
+    torque : callable, array_like or None
+        Motor torques: ``torque(t, state) -> (2,)`` with ``state`` a :class:`State`
+        (``qg``, ``dqg``), a constant ``(2,)`` array, or None (zero: free motion).
+    method : {"rk4", "adaptive"}
+        Fixed-step RK4 with step ``dt``, or scipy's ``solve_ivp`` (``ivp_method``).
+    dt : float
+        RK4 step, and sampling period of the returned trajectory [s].
+    friction : PassiveFriction, optional
+        Friction in the passive joints (default none).
+    rtol, atol : float
+        Tolerances of the adaptive integrator.
+    ivp_method : str
+        ``solve_ivp`` method for ``method="adaptive"`` (``"DOP853"``, ``"RK45"``...).
+    progress : bool
+        Show a tqdm progress bar on stderr (RK4).
+
+    Returns
+    -------
+    Trajectory
+
+    Raises
+    ------
+    ValueError
+        Malformed input (shapes, NaN, non-positive times, unknown method).
+    ClosureError
+        The state leaves the loop closure; the message names ``qg`` and ``t``.
+    SingularityError
+        The state reaches a type-2 singularity (the message names ``qg`` and ``t``).
+    ConvergenceError
+        The adaptive integrator fails (step size underflow).
+    """
+    rm = reduced_model(robot)
+    ng = rm.ng
+    y0 = np.zeros(2 * ng + 2)
+    for name, value, sl in (("qg0", qg0, slice(0, ng)), ("dqg0", dqg0, slice(ng, 2 * ng))):
+        arr = np.asarray(value, dtype=float)
+        if arr.shape != (ng,):
+            raise ValueError(f"{name} must have shape ({ng},), got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+        y0[sl] = arr
+    t_final = _check_positive("t_final", t_final)
+    dt = _check_positive("dt", dt)
+    if method not in ("rk4", "adaptive"):
+        raise ValueError(f"method must be 'rk4' or 'adaptive', got {method!r}")
+    n_steps = max(1, math.ceil(t_final / dt - 1e-9))
+    if n_steps > 50_000_000:
+        raise ValueError(f"t_final / dt = {t_final / dt:.3g} steps is too many")
+    t = np.minimum(np.arange(n_steps + 1) * dt, t_final)
+    t[-1] = t_final
+    rhs = _Rhs(rm, torque, friction)
+    n = t.size
+    Y = np.empty((n, y0.size))
+    rec = _Recorder(rm, n)
+    start, cpu_start = time.perf_counter(), time.process_time()
+    if method == "rk4":
+        _rk4(rhs, t, y0, Y, rec, progress)
+        label = "rk4"
+    else:
+        rtol = _check_positive("rtol", rtol)
+        atol = _check_positive("atol", atol)
+        _adaptive(rhs, t, y0, Y, rec, rtol, atol, ivp_method)
+        label = f"adaptive:{ivp_method}"
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    return rec.trajectory(rm, label, t, Y, rhs.n_evaluations, wall, cpu)
+
+
+class _Recorder:
+    """Per-sample buffers filled from the evaluation of the dynamics at that sample."""
+
+    def __init__(self, rm: ReducedModel, n: int) -> None:
+        ng, nq = rm.ng, rm.nq
+        self.M = np.empty((n, ng, ng))
+        self.q = np.empty((n, nq))
+        self.dq = np.empty((n, nq))
+        self.tau = np.empty((n, 2))
+        self.ddqg = np.empty((n, ng))
+
+    def record(self, i: int, rhs: _Rhs) -> None:
+        M, q, dq, tau, ddqg = rhs.last
+        self.M[i] = M
+        self.q[i] = q
+        self.dq[i] = dq
+        self.tau[i] = tau
+        self.ddqg[i] = ddqg
+
+    def trajectory(self, rm: ReducedModel, label, t, Y, n_eval, wall, cpu) -> Trajectory:
+        ng = rm.ng
+        qg, dqg = Y[:, :ng], Y[:, ng : 2 * ng]
+        kinetic = 0.5 * np.einsum("ni,nij,nj->n", dqg, self.M, dqg)
+        model, data = rm.model, rm.data
+        gravity = np.array([pin.computePotentialEnergy(model, data, q) for q in self.q])
+        q = self.q
+        if rm.underactuated:
+            kt, l4, l0 = rm._spring
+            rho, q4 = q[:, 7], q[:, 6]
+            spring = 0.5 * kt * (l4 - rho - l0) ** 2
+            p = np.column_stack([rho * np.cos(q4), rho * np.sin(q4)])
+            qc = np.column_stack([q[:, 2], q[:, 5], p])
+        else:
+            spring = np.zeros(t.size)
+            (l11, l12), _ = rm._lengths
+            a12 = q[:, 0] + q[:, 1]
+            px = -rm._b + l11 * np.cos(q[:, 0]) + l12 * np.cos(a12)
+            pz = l11 * np.sin(q[:, 0]) + l12 * np.sin(a12)
+            p = np.column_stack([px, pz])
+            qc = np.column_stack([q[:, 1], q[:, 3], p])
+        return Trajectory(
+            robot=rm.name,
+            method=label,
+            t=t,
+            qg=qg.copy(),
+            dqg=dqg.copy(),
+            ddqg=self.ddqg,
+            tau=self.tau,
+            q=q,
+            dq=self.dq,
+            qc=qc,
+            p=p,
+            kinetic=kinetic,
+            gravity=gravity,
+            spring=spring,
+            motor_work=Y[:, 2 * ng].copy(),
+            friction_work=Y[:, 2 * ng + 1].copy(),
+            n_evaluations=n_eval,
+            wall_time=wall,
+            cpu_time=cpu,
+        )
+
+
+def _rk4(rhs: _Rhs, t: np.ndarray, y0: np.ndarray, Y: np.ndarray, rec: _Recorder, progress):
+    """Classical RK4 on the grid ``t``; the k1 evaluation records each sample."""
+    from tqdm import tqdm
+
+    y = y0.copy()
+    n = t.size
+    with tqdm(total=n - 1, desc="rk4", unit="step", disable=not progress, mininterval=0.5) as bar:
+        for i in range(n - 1):
+            ti = float(t[i])
+            h = float(t[i + 1]) - ti
+            Y[i] = y
+            k1 = rhs(ti, y)
+            rec.record(i, rhs)
+            hh = 0.5 * h
+            k2 = rhs(ti + hh, y + hh * k1)
+            k3 = rhs(ti + hh, y + hh * k2)
+            k4 = rhs(ti + h, y + h * k3)
+            y = y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+            if progress and (i + 1) % 500 == 0:
+                bar.update(500)
+        bar.update((n - 1) - bar.n)
+    Y[n - 1] = y
+    rhs(float(t[-1]), y)
+    rec.record(n - 1, rhs)
+
+
+def _adaptive(rhs: _Rhs, t, y0, Y, rec: _Recorder, rtol, atol, ivp_method: str) -> None:
+    """scipy ``solve_ivp`` sampled on ``t``; each sample is then evaluated and recorded."""
+    from scipy.integrate import solve_ivp
+
+    try:
+        sol = solve_ivp(
+            rhs, (0.0, float(t[-1])), y0, method=ivp_method, t_eval=t, rtol=rtol, atol=atol
+        )
+    except ValueError as exc:
+        if "method" in str(exc):
+            raise ValueError(f"unknown solve_ivp method {ivp_method!r}: {exc}") from exc
+        raise
+    if sol.status != 0:
+        raise ConvergenceError(
+            f"{rhs.rm.name}: solve_ivp ({ivp_method}) failed at t = {sol.t[-1]:.6g} s: "
+            f"{sol.message}"
+        )
+    Y[:] = sol.y.T
+    for i, ti in enumerate(t):
+        rhs(float(ti), Y[i])
+        rec.record(i, rhs)

@@ -1,0 +1,107 @@
+"""The paper-reproduction report (``rmin-pin report``): every figure and number the
+package can compute, each beside the paper's claim.
+
+A report is a list of *sections*. A section is a function ``(out_dir, settings) ->
+Section`` registered in :data:`SECTIONS`; it writes its figures under ``out_dir`` and
+returns Markdown. Each module of :mod:`rmin_pin.report.sections` (one per layer: statics,
+workspace, dynamics, control, stiffness, impact) registers its sections with
+:func:`section`; modules run in name order, so name them ``s10_statics``, ``s20_workspace``...
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Section", "ReportSettings", "SECTIONS", "section", "write_report"]
+
+
+@dataclass(frozen=True)
+class ReportSettings:
+    """Knobs of the report; ``tiny()`` is for tests."""
+
+    workspace_resolution: float = 0.005  # [m]
+    quick: bool = False
+
+    @classmethod
+    def tiny(cls) -> ReportSettings:
+        return cls(workspace_resolution=0.04, quick=True)
+
+
+@dataclass(frozen=True)
+class Section:
+    title: str
+    markdown: str
+    figures: tuple[str, ...] = field(default=())
+    seconds: float = 0.0
+
+
+SectionFn = Callable[[Path, ReportSettings], Section]
+SECTIONS: list[tuple[str, SectionFn]] = []
+
+
+def section(name: str) -> Callable[[SectionFn], SectionFn]:
+    """Decorator registering a report section under ``name``."""
+
+    def deco(fn: SectionFn) -> SectionFn:
+        SECTIONS.append((name, fn))
+        return fn
+
+    return deco
+
+
+def fmt(v: np.ndarray, digits: int = 4) -> str:
+    """Format a vector for a Markdown table."""
+    return "[" + ", ".join(f"{x:.{digits}f}" for x in np.atleast_1d(v)) + "]"
+
+
+def write_report(
+    out: str | Path,
+    settings: ReportSettings | None = None,
+    only: tuple[str, ...] | None = None,
+    progress: bool = True,
+) -> Path:
+    """Run every registered section and write ``index.md`` under ``out``.
+
+    Returns the path of ``index.md``.
+    """
+    from tqdm import tqdm
+
+    _load_sections()
+    settings = settings or ReportSettings()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    chosen = [(n, f) for n, f in SECTIONS if only is None or n in only]
+    parts = ["# rmin_pin: reproduction of the R-Min paper\n"]
+    figures: list[str] = []
+    total = time.perf_counter()
+    for name, fn in tqdm(chosen, desc="report", unit="section", disable=not progress):
+        t0 = time.perf_counter()
+        sec = fn(out, settings)
+        dt = time.perf_counter() - t0
+        parts.append(f"## {sec.title}\n\n{sec.markdown}\n")
+        for fig in sec.figures:
+            parts.append(f"![{fig}]({fig})\n")
+        parts.append(f"*section `{name}` computed in {dt:.1f} s*\n")
+        figures += list(sec.figures)
+    parts.append(
+        f"\nTotal: {time.perf_counter() - total:.1f} s. Figures: {', '.join(figures) or 'none'}.\n"
+    )
+    index = out / "index.md"
+    index.write_text("\n".join(parts))
+    return index
+
+
+def _load_sections() -> None:
+    """Import every module of :mod:`rmin_pin.report.sections` (each registers its sections)."""
+    import importlib
+    import pkgutil
+
+    from rmin_pin.report import sections
+
+    for info in sorted(pkgutil.iter_modules(sections.__path__), key=lambda m: m.name):
+        importlib.import_module(f"{sections.__name__}.{info.name}")

@@ -1,0 +1,1 @@
+"""Report sections, one module per layer (see :mod:`rmin_pin.report.builder`)."""

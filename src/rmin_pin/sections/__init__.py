@@ -1,1 +1,0 @@
-"""Report sections, one module per layer (see :mod:`rmin_pin.report`)."""

@@ -1,0 +1,455 @@
+"""Cartesian workspace (Sec. 3.2): stable equilibria in the working mode on a grid of p.
+
+The workspace is the set of end-effector positions p for which the inverse
+geometrico-static model (Eq. 4) has a **stable** equilibrium (Eqs. 5-6) that satisfies
+inequalities (11)-(16), optionally with both motor torques within a limit (23.9 N m for
+the prototype, Sec. 3.2, curves L7-L8 of Fig. 5).
+
+Grid
+----
+Square cells of side ``resolution`` centred on ``x = k h`` (a column at x = 0, so the
+grid is mirror symmetric) and ``z = -h, -2h, ...`` (inequality 13, z < 0), covering the
+whole region the legs can reach: ``|p - O_i1| <= l_i1 + l_i2 (+ l_i3)`` for both legs.
+Cells out of reach are excluded without a solve. The area of the workspace is the
+number of inside cells times ``h^2``.
+
+Continuation
+------------
+The grid is split at x = 0 into two halves computed independently (in two processes
+when ``processes=2``; the robots are mirror symmetric, so each half has its own seed
+and the results do not depend on the number of processes). In each half:
+
+1. the cell nearest to the seed point (default (0, -0.48) m, inside the workspace of
+   every built-in robot) is solved cold (working-mode guess of Fig. 2(a));
+2. a breadth-first flood fill continues from every *inside* cell (stable, in the
+   working mode, whatever its torques) to its four neighbours:
+   ``inverse_geometrico_static(robot, p, guess=neighbour, check_working_mode=False)``
+   (first-order predictor + Newton, 2-3 evaluations of the exact derivatives). Only
+   inside cells seed further steps, so the fill never walks along an unstable branch or
+   out of the working mode and back;
+3. the step is checked for a branch change: a Newton failure, a jump of a joint angle
+   by more than :data:`JUMP_TOL`, or a sign change of ``det G_AD`` means the branch
+   ended at a fold between the two cells (type 1, G_AD singular); a loss of stability or
+   a sign change of ``det G_PD`` means it crossed a type 2 singularity;
+4. cells that the fill did not reach but that are within reach are then solved cold,
+   one by one in raster order (``cold_fill=True``); a cold solve that lands inside
+   seeds a new flood fill (disconnected pieces of the workspace are found this way);
+   the other cold cells get the cause of their cold solution (``UNSTABLE``,
+   ``NO_CONVERGENCE``, ``NO_EQUILIBRIUM``, a violated inequality...). With the
+   built-in robots the fill from the seed reaches the whole workspace; the cold cells
+   are the regions beyond the motor limits and around the motors (``WorkspaceMap.method``
+   tells which cells were solved how);
+5. before a cold-fill solve, a pre-screen (``screen=True``) classifies without Newton
+   the cells whose straight-leg configuration (closed form) has no closure
+   (``NO_EQUILIBRIUM``, as the cold solve would) or violates a motor limit (11)-(12) by
+   more than :data:`~rmin_pin.statics.continuation.SCREEN_MARGIN` = 0.3 rad; the equilibrium
+   motor angles of R-Min and R-Min+ differ from the straight-leg ones by less than
+   0.05 rad over their workspaces, so no inside cell can be screened out (a test
+   checks the maps with and without the screen agree). Such cells have
+   ``method == 3`` and no equilibrium arrays.
+
+A cell reached from several inside neighbours keeps the most favourable outcome
+(inside, then a violated inequality, then a singularity, then no convergence).
+
+Working mode and assembly mode
+------------------------------
+Besides (11)-(16), an inside cell has ``det G_PD > 0`` and ``det G_AD > 0`` (signs with
+the oriented Z of :mod:`rmin_pin.statics.kinematostatics`), the signs at the seed point. For
+R-Min, stability implies ``det G_PD > 0``; for the five-bar, whose equilibria are all
+"stable" (no free motion), ``det G_PD > 0`` is the assembly mode with P below the line
+of the elbows (Fig. 2(a)), which ends at the parallel (type 2) singularity. A cold
+solution with a wrong sign is classified ``TYPE2`` or ``TYPE1``.
+
+Torque limit
+------------
+The continuation runs on the workspace without torque limit; the limit then excludes
+inside cells whose largest motor torque exceeds it (code ``TORQUE``). So the
+torque-limited workspace is exactly the unlimited one intersected with
+``max |tau_i| <= limit`` (:meth:`WorkspaceMap.with_torque_limit` changes the limit
+without solving again).
+
+Exclusion codes
+---------------
+See :class:`Exclusion`; ``WorkspaceMap.code`` holds one per cell, ``violations`` a
+bit mask of all inequalities a solved cell violates (bit k for
+``VIOLATION_LABELS[k]``). ``OUT_OF_REACH`` bounds the workspace where a leg is
+stretched, a type-1 (serial) singularity.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from rmin_pin.core.robot import Robot
+from rmin_pin.errors import WorkspaceError
+from rmin_pin.statics.continuation import (
+    JUMP_TOL,
+    VIOLATION_BIT,
+    VIOLATION_LABELS,
+    Exclusion,
+    GridResult,
+    mirror_code,
+    solve_grid,
+)
+
+__all__ = [
+    "Exclusion",
+    "VIOLATION_LABELS",
+    "JUMP_TOL",
+    "WorkspaceMap",
+    "workspace_grid",
+    "compute_workspace",
+    "mirror_code",
+    "DEFAULT_SEED_POINT",
+]
+
+#: A point inside the workspace of every built-in robot (Co of Table 4) [m].
+DEFAULT_SEED_POINT = (0.0, -0.48)
+
+
+@dataclass(frozen=True, eq=False)
+class WorkspaceMap:
+    """A workspace on a grid of end-effector positions (Sec. 3.2).
+
+    Arrays are indexed ``[iz, ix]`` (rows: z, columns: x); NaN marks a cell without
+    an equilibrium.
+
+    Attributes
+    ----------
+    robot : str
+        Name of the robot.
+    x, z : numpy.ndarray
+        Cell centres [m] (``z`` decreasing from -h).
+    resolution : float
+        Cell side h [m].
+    torque_limit : float or None
+        Motor torque limit applied [N m] (None: unlimited).
+    code : numpy.ndarray of int8
+        :class:`Exclusion` code of each cell.
+    violations : numpy.ndarray of uint8
+        Bit mask of the violated inequalities (see :data:`VIOLATION_LABELS`).
+    qa, qd, lam, motor_torques : numpy.ndarray
+        Equilibrium of each solved cell, shapes (nz, nx, 2), (nz, nx, nd), (nz, nx, 4),
+        (nz, nx, 2) [rad, rad, N, N m].
+    icn_pd, icn_ad : numpy.ndarray
+        Inverse condition numbers of G_PD and G_AD (plain SI matrices).
+    det_pd, det_ad : numpy.ndarray
+        Signed determinants of G_PD and G_AD.
+    min_reduced_eigenvalue : numpy.ndarray
+        Smallest eigenvalue of Z^T H Z (NaN for the five-bar) [N m].
+    method : numpy.ndarray of int8
+        How the kept outcome was obtained: 0 not solved, 1 continuation, 2 cold solve,
+        3 screened (cold fill, no solve).
+    seconds : float
+        Wall time of the computation [s].
+    solves : int
+        Number of geometrico-static solves.
+    """
+
+    robot: str
+    x: np.ndarray
+    z: np.ndarray
+    resolution: float
+    torque_limit: float | None
+    code: np.ndarray
+    violations: np.ndarray
+    qa: np.ndarray
+    qd: np.ndarray
+    lam: np.ndarray
+    motor_torques: np.ndarray
+    icn_pd: np.ndarray
+    icn_ad: np.ndarray
+    det_pd: np.ndarray
+    det_ad: np.ndarray
+    min_reduced_eigenvalue: np.ndarray
+    method: np.ndarray
+    seconds: float = 0.0
+    solves: int = 0
+
+    @property
+    def inside(self) -> np.ndarray:
+        """Boolean mask of the workspace cells."""
+        return self.code == Exclusion.INSIDE
+
+    @property
+    def area(self) -> float:
+        """Workspace area [m^2] (inside cells times h^2)."""
+        return float(np.count_nonzero(self.inside)) * self.resolution**2
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.code.shape
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """(x_min, x_max, z_min, z_max) of the cell edges, for ``imshow`` [m]."""
+        h = 0.5 * self.resolution
+        return (self.x[0] - h, self.x[-1] + h, self.z[-1] - h, self.z[0] + h)
+
+    def counts(self) -> dict[str, int]:
+        """Number of cells per :class:`Exclusion` code (names as keys)."""
+        values, n = np.unique(self.code, return_counts=True)
+        return {Exclusion(int(v)).name: int(c) for v, c in zip(values, n, strict=True)}
+
+    def boundary(self) -> np.ndarray:
+        """Mask of the excluded cells that touch an inside cell (4-neighbourhood)."""
+        ins = self.inside
+        near = np.zeros_like(ins)
+        near[1:, :] |= ins[:-1, :]
+        near[:-1, :] |= ins[1:, :]
+        near[:, 1:] |= ins[:, :-1]
+        near[:, :-1] |= ins[:, 1:]
+        return near & ~ins
+
+    def with_torque_limit(self, limit: float | None) -> WorkspaceMap:
+        """The same map with another motor torque limit [N m] (None: unlimited).
+
+        Exact: the torque limit only excludes cells that are otherwise inside.
+        """
+        if limit is not None and not (math.isfinite(limit) and limit > 0):
+            raise ValueError(f"torque limit must be a positive torque [N m], got {limit}")
+        code = self.code.copy()
+        violations = self.violations & np.uint8(~VIOLATION_BIT["torque"] & 0xFF)
+        free = (code == Exclusion.INSIDE) | (code == Exclusion.TORQUE)
+        code[free] = Exclusion.INSIDE
+        if limit is not None:
+            over = free & (np.max(np.abs(self.motor_torques), axis=-1) > limit)
+            code[over] = Exclusion.TORQUE
+            violations[over] |= np.uint8(VIOLATION_BIT["torque"])
+        return replace(self, code=code, violations=violations, torque_limit=limit)
+
+    def summary(self) -> dict:
+        """JSON-friendly summary: area, counts per exclusion cause, grid and timing."""
+        return {
+            "robot": self.robot,
+            "resolution_m": self.resolution,
+            "torque_limit_Nm": self.torque_limit,
+            "area_m2": self.area,
+            "cells": int(self.code.size),
+            "counts": self.counts(),
+            "seconds": self.seconds,
+            "solves": self.solves,
+        }
+
+    def save(self, path: str | Path) -> Path:
+        """Write the map to a compressed ``.npz`` file; returns its path."""
+        path = Path(path)
+        data = {f.name: getattr(self, f.name) for f in fields(self)}
+        data["robot"] = np.array(self.robot)
+        data["torque_limit"] = np.array(
+            np.nan if self.torque_limit is None else self.torque_limit, float
+        )
+        np.savez_compressed(path, **data)
+        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+
+    @classmethod
+    def load(cls, path: str | Path) -> WorkspaceMap:
+        """Read a map written by :meth:`save`.
+
+        Raises
+        ------
+        WorkspaceError
+            If the file is missing or is not a workspace map.
+        """
+        try:
+            with np.load(Path(path), allow_pickle=False) as f:
+                data = {k: f[k] for k in f.files}
+        except (OSError, ValueError) as exc:
+            raise WorkspaceError(f"cannot read a workspace map from {path}: {exc}") from exc
+        names = [f.name for f in fields(cls)]
+        missing = [n for n in names if n not in data]
+        if missing:
+            raise WorkspaceError(f"{path} is not a workspace map (missing {', '.join(missing)})")
+        kw = {n: data[n] for n in names}
+        kw["robot"] = str(kw["robot"])
+        tl = float(kw["torque_limit"])
+        kw["torque_limit"] = None if math.isnan(tl) else tl
+        for n in ("resolution", "seconds"):
+            kw[n] = float(kw[n])
+        kw["solves"] = int(kw["solves"])
+        return cls(**kw)
+
+
+_CELL_FIELDS = (
+    "code",
+    "violations",
+    "qa",
+    "qd",
+    "lam",
+    "motor_torques",
+    "icn_pd",
+    "icn_ad",
+    "det_pd",
+    "det_ad",
+    "min_reduced_eigenvalue",
+    "method",
+)
+
+
+# ------------------------------------------------------------------ grid
+def workspace_grid(robot: Robot, resolution: float) -> tuple[np.ndarray, np.ndarray]:
+    """Cell centres ``x`` (symmetric, with x = 0) and ``z`` (-h, -2h, ...) [m].
+
+    The grid covers the region reachable by both legs, bounds from the link lengths:
+    ``|p - O_i1| <= sum_j l_ij``, z < 0.
+    """
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise ValueError(f"resolution must be a positive length [m], got {resolution}")
+    b, reach = _reach(robot)
+    x_max = max(reach[0] - b, reach[1] - b)  # |x| bound of the intersection of the discs
+    z_min = -min(reach)
+    nx = int(math.floor(x_max / resolution + 1e-9))
+    nz = int(math.floor(-z_min / resolution + 1e-9))
+    if nz < 1:
+        raise ValueError(f"resolution {resolution} m is coarser than the workspace")
+    x = resolution * np.arange(-nx, nx + 1)
+    z = -resolution * np.arange(1, nz + 1)
+    return x, z
+
+
+def _reach(robot: Robot) -> tuple[float, tuple[float, float]]:
+    p = robot.params
+    reach = tuple(sum(link.length for link in leg) for leg in p.legs)
+    return p.base_half_width, reach  # type: ignore[return-value]
+
+
+def _in_reach(robot: Robot, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    b, reach = _reach(robot)
+    X, Z = np.meshgrid(x, z)
+    return (np.hypot(X + b, Z) < reach[0]) & (np.hypot(X - b, Z) < reach[1])
+
+
+# ------------------------------------------------------------- computation
+def _solve_half(args, tick=None) -> GridResult:
+    params, urdf, sidecar, x, z, reach, seed, cold_fill, method, screen = args
+    robot = Robot(params, urdf, sidecar)
+    return solve_grid(robot, x, z, reach, seed, cold_fill, method, tick, screen)
+
+
+_worker_counter = None  # progress counter shared with the parent (worker processes only)
+
+
+def _worker_init(counter) -> None:
+    global _worker_counter
+    _worker_counter = counter
+
+
+def _worker_tick(n: int) -> None:
+    with _worker_counter.get_lock():
+        _worker_counter.value += n
+
+
+def _pool_half(args) -> GridResult:
+    return _solve_half(args, _worker_tick)
+
+
+def compute_workspace(
+    robot: Robot,
+    resolution: float = 0.005,
+    torque_limit: float | None = None,
+    processes: int = 2,
+    progress: bool = True,
+    seed_point: tuple[float, float] = DEFAULT_SEED_POINT,
+    cold_fill: bool = True,
+    method: str = "continuation",
+    screen: bool = True,
+) -> WorkspaceMap:
+    """Workspace of a robot on a grid (Sec. 3.2), by continuation.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot (:func:`rmin_pin.load`).
+    resolution : float
+        Cell side [m].
+    torque_limit : float or None
+        Exclude cells where a motor torque exceeds this [N m] (23.9 for the prototype);
+        None: unlimited torques (Fig. 6(a), (b)).
+    processes : int
+        1 or 2: the halves x < 0 and x >= 0 in one or two processes (same result).
+    progress : bool
+        Show a tqdm progress bar (cells classified) on stderr.
+    seed_point : tuple of float
+        A point inside the workspace where the continuation starts [m]; the left half
+        starts at its mirror image.
+    cold_fill : bool
+        Solve cold the in-reach cells the continuation did not reach (module notes).
+    method : {"continuation", "cold"}
+        ``"cold"`` solves every in-reach cell independently from the working-mode guess
+        (a reference for tests; it cannot see a singularity being crossed).
+    screen : bool
+        Pre-screen of the cold fill (module notes); False solves every such cell.
+
+    Returns
+    -------
+    WorkspaceMap
+
+    Raises
+    ------
+    ValueError
+        On a bad resolution, torque limit, number of processes or method.
+    """
+    if method not in ("continuation", "cold"):
+        raise ValueError(f"method must be 'continuation' or 'cold', got {method!r}")
+    if processes not in (1, 2):
+        raise ValueError(f"processes must be 1 or 2, got {processes!r}")
+    if torque_limit is not None and not (math.isfinite(torque_limit) and torque_limit > 0):
+        raise ValueError(f"torque limit must be a positive torque [N m], got {torque_limit}")
+    t0 = time.perf_counter()
+    x, z = workspace_grid(robot, resolution)
+    reach = _in_reach(robot, x, z)
+    mid = int(np.searchsorted(x, -0.25 * resolution))  # first column with x = 0
+    halves = (slice(0, mid), slice(mid, x.size))
+    seeds = ((-abs(seed_point[0]), seed_point[1]), (abs(seed_point[0]), seed_point[1]))
+    model = (robot.params, robot.urdf, robot.sidecar)
+    jobs = [
+        (*model, x[h], z, reach[:, h], s, cold_fill, method, screen)
+        for h, s in zip(halves, seeds, strict=True)
+    ]
+    parts = _run(jobs, processes, progress, int(np.count_nonzero(reach)), robot.name)
+    arrays = {f: np.concatenate([getattr(b, f) for b in parts], axis=1) for f in _CELL_FIELDS}
+    wmap = WorkspaceMap(
+        robot=robot.name,
+        x=x,
+        z=z,
+        resolution=float(resolution),
+        torque_limit=None,
+        solves=sum(b.solves for b in parts),
+        **arrays,
+    )
+    wmap = wmap.with_torque_limit(torque_limit)
+    return replace(wmap, seconds=time.perf_counter() - t0)
+
+
+def _run(jobs, processes: int, progress: bool, total: int, name: str) -> list[GridResult]:
+    from tqdm import tqdm
+
+    with tqdm(total=total, desc=f"workspace {name}", unit="cell", disable=not progress) as bar:
+        if processes == 1:
+            return [_solve_half(j, bar.update) for j in jobs]
+        import multiprocessing as mp
+
+        ctx = mp.get_context("fork")
+        counter = ctx.Value("l", 0)
+        with ctx.Pool(len(jobs), initializer=_worker_init, initargs=(counter,)) as pool:
+            res = pool.map_async(_pool_half, jobs)
+            done = 0
+            while not res.ready():
+                res.wait(0.1)
+                bar.update(counter.value - done)
+                done = counter.value
+            bar.update(counter.value - done)
+            return res.get()
+
+
+def save_summary(wmap: WorkspaceMap, path: str | Path) -> Path:
+    """Write :meth:`WorkspaceMap.summary` as JSON; returns the path."""
+    path = Path(path)
+    path.write_text(json.dumps(wmap.summary(), indent=2) + "\n")
+    return path

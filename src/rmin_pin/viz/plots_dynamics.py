@@ -1,0 +1,61 @@
+"""Figures of the dynamics section: free motion and its energy budget (Eq. 19).
+
+Every function draws on the "Agg" backend (no screen), writes a PNG and returns its
+path.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from rmin_pin.dynamics.simulate import Trajectory  # noqa: E402
+
+__all__ = ["plot_free_motion"]
+
+_LABELS = {"rmin": "R-Min", "rmin_plus": "R-Min+", "fivebar": "five-bar"}
+_QG = {4: ("q11", "q21", "q12", "q22"), 2: ("q11", "q21")}
+
+
+def plot_free_motion(trajectories: Sequence[Trajectory], path: str | Path) -> Path:
+    """Free motion of each robot: ``qg(t)`` (top) and its energies (bottom).
+
+    Bottom panels: changes of the kinetic, gravity and spring energies since t = 0
+    and of their sum, minus the motor and friction work (zero for a conservative
+    motion: the integration error, also printed in the title).
+    """
+    path = Path(path)
+    n = len(trajectories)
+    fig, axes = plt.subplots(2, n, figsize=(4.6 * n, 6.4), squeeze=False)
+    for k, tr in enumerate(trajectories):
+        label = _LABELS.get(tr.robot, tr.robot)
+        ax = axes[0, k]
+        for j, name in enumerate(_QG[tr.qg.shape[1]]):
+            ax.plot(tr.t, np.degrees(tr.qg[:, j] - tr.qg[0, j]), label=name)
+        ax.set_title(f"{label}: qg(t) - qg(0) ({tr.method})")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("[deg]")
+        ax.legend(fontsize=8)
+        ax.grid(True, alpha=0.3)
+        ax = axes[1, k]
+        ax.plot(tr.t, tr.kinetic - tr.kinetic[0], label="kinetic")
+        ax.plot(tr.t, tr.gravity - tr.gravity[0], label="gravity")
+        if np.ptp(tr.spring) > 0:
+            ax.plot(tr.t, tr.spring - tr.spring[0], label="spring")
+        err = tr.energy_balance_error
+        ax.plot(tr.t, err, "k", lw=1.5, label="balance error")
+        ax.set_title(f"energy changes; max |balance error| {np.abs(err).max():.1e} J", fontsize=9)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("[J]")
+        ax.legend(fontsize=8)
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
