@@ -30,7 +30,7 @@ from rmin_pin.errors import ModelError
 from rmin_pin.robots.parameters import GRAVITY, RobotParameters, robot_parameters
 from rmin_pin.robots.urdf import closure_sidecar, parameters_from_sidecar, urdf_string
 
-__all__ = ["Robot", "LagrangianTerms", "PointForce", "load", "load_files"]
+__all__ = ["Robot", "LagrangianTerms", "PointForce", "as_robot", "load", "load_files"]
 
 _XZ = (0, 2)  # rows of the planar plane in a 3-D vector
 
@@ -577,3 +577,18 @@ def load_files(urdf_path: str | Path, sidecar_path: str | Path | None = None) ->
         raise ModelError(f"cannot read robot files {urdf_path}, {sidecar_path}: {exc}") from exc
     return Robot(parameters_from_sidecar(sidecar), urdf, sidecar)
 
+
+
+def as_robot(robot: Robot | RobotParameters | str) -> Robot:
+    """A :class:`Robot` from a robot, a design (:class:`RobotParameters`) or a built-in name.
+
+    The one conversion every function that accepts "a robot or a design or a name"
+    uses, so that each of them takes all three.
+    """
+    if isinstance(robot, Robot):
+        return robot
+    if isinstance(robot, RobotParameters):
+        return Robot(robot, urdf_string(robot), closure_sidecar(robot))
+    if isinstance(robot, str):
+        return load(robot)
+    raise TypeError(f"expected a Robot, a design or a robot name, got {type(robot).__name__}")
