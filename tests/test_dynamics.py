@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rmin_pin import closure, forward_geometrico_static, reduced_dynamics
+from rmin_pin import forward_geometrico_static, reduced_dynamics
 from rmin_pin.dynamics import lagrange as lg
 from rmin_pin.dynamics import reduced as dyn
 from rmin_pin.errors import ClosureError, SingularityError

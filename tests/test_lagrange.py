@@ -13,7 +13,8 @@ from sympy.simplify.fu import TR8
 
 from rmin_pin.dynamics import lagrange as lg
 from rmin_pin.errors import ClosureError
-from rmin_pin.robots.parameters import GRAVITY, robot_parameters
+from rmin_pin.robots.parameters import GRAVITY
+from rmin_pin.robots.registry import robot_parameters
 
 QG_RMIN = np.array([-2.2532, -0.8884, 1.55, -1.55])
 QA_FIVEBAR = np.array([-2.25, -0.89])
@@ -374,7 +375,7 @@ def test_unsupported_parameters():
     with pytest.raises(TypeError):
         lg.numeric_model("rmin")
     rmin, fivebar = robot_parameters("rmin"), robot_parameters("fivebar")
-    with pytest.raises(ValueError, match="unsupported"):
+    with pytest.raises(ValueError, match="preload"):  # not a design of the family
         lg.model_kind(dataclasses.replace(fivebar, preload=rmin.preload))
     with pytest.raises(ValueError):
         lg.symbolic_model("delta")

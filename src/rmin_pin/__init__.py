@@ -39,13 +39,16 @@ from rmin_pin.errors import (
     ConvergenceError,
     ModelError,
     NoEquilibriumError,
+    ParameterError,
     RMinError,
     SingularityError,
     WorkspaceError,
 )
 from rmin_pin.impact.campaign import analyse, run_campaign
 from rmin_pin.impact.scenario import ImpactResult, ImpactScenario, simulate_impact
-from rmin_pin.robots.parameters import ROBOT_NAMES, RobotParameters, robot_parameters
+from rmin_pin.robots.design_file import read_design, write_design
+from rmin_pin.robots.parameters import Design, RobotParameters
+from rmin_pin.robots.registry import ROBOT_NAMES, design_of, robot_parameters
 from rmin_pin.safety.effective_mass import EffectiveMass, effective_mass
 from rmin_pin.safety.iso15066 import body_region, transient_contact
 from rmin_pin.safety.stiffness import Stiffness, contact_stiffness, controller_stiffness, softness
@@ -75,6 +78,7 @@ __all__ = [
     "ComputedTorqueController",
     "ComputedTorqueGains",
     "ConvergenceError",
+    "Design",
     "EffectiveMass",
     "ImpactResult",
     "ImpactScenario",
@@ -84,6 +88,7 @@ __all__ = [
     "ModelError",
     "MotorReference",
     "NoEquilibriumError",
+    "ParameterError",
     "PassiveFriction",
     "PointForce",
     "QuinticLaw",
@@ -106,6 +111,7 @@ __all__ = [
     "contact_velocity",
     "compute_workspace",
     "contact_stiffness",
+    "design_of",
     "controller_stiffness",
     "effective_mass",
     "forward_dynamics",
@@ -120,6 +126,7 @@ __all__ = [
     "load_files",
     "motor_reference",
     "point_velocity",
+    "read_design",
     "reduced_dynamics",
     "reference_move",
     "robot_parameters",
@@ -130,4 +137,5 @@ __all__ = [
     "softness",
     "track",
     "transient_contact",
+    "write_design",
 ]

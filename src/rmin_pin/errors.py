@@ -5,6 +5,7 @@ from __future__ import annotations
 __all__ = [
     "RMinError",
     "ModelError",
+    "ParameterError",
     "ClosureError",
     "ConvergenceError",
     "NoEquilibriumError",
@@ -20,6 +21,24 @@ class RMinError(Exception):
 
 class ModelError(RMinError, ValueError):
     """A malformed URDF or sidecar, or an unknown robot, point or link name."""
+
+
+class ParameterError(RMinError, ValueError):
+    """A design parameter that is not physical (non-finite, negative or zero where it
+    must be positive, a centre of mass outside its link...) or an unknown design key.
+
+    Attributes
+    ----------
+    field : str
+        Dotted name of the parameter, e.g. ``"spring.stiffness"``.
+    value : object
+        The value given.
+    """
+
+    def __init__(self, field: str, value: object, reason: str) -> None:
+        super().__init__(f"{field} = {value!r}: {reason}")
+        self.field = field
+        self.value = value
 
 
 class ClosureError(RMinError):

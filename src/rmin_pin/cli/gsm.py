@@ -6,7 +6,7 @@ import argparse
 import json
 
 from rmin_pin.core.robot import load
-from rmin_pin.robots.parameters import ROBOT_NAMES
+from rmin_pin.robots.registry import ROBOT_NAMES
 from rmin_pin.statics.equilibrium import forward_geometrico_static, inverse_geometrico_static
 
 

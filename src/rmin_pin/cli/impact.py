@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 
 from rmin_pin.impact.ifmd import BODY_PARTS
-from rmin_pin.robots.parameters import ROBOT_NAMES
+from rmin_pin.robots.registry import ROBOT_NAMES
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from rmin_pin.robots.parameters import ROBOT_NAMES
+from rmin_pin.robots.registry import ROBOT_NAMES
 from rmin_pin.statics.equilibrium import forward_geometrico_static
 
 

@@ -14,7 +14,7 @@ from rmin_pin.robots.configurations import (
     contact_point,
     impact_configuration,
 )
-from rmin_pin.robots.parameters import ROBOT_NAMES
+from rmin_pin.robots.registry import ROBOT_NAMES
 from rmin_pin.statics.equilibrium import inverse_geometrico_static
 
 

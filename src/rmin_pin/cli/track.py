@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from rmin_pin.robots.parameters import ROBOT_NAMES
+from rmin_pin.robots.registry import ROBOT_NAMES
 
 
 def register(sub: argparse._SubParsersAction) -> None:

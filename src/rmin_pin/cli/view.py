@@ -7,7 +7,7 @@ import sys
 import time
 
 from rmin_pin.core.robot import load
-from rmin_pin.robots.parameters import ROBOT_NAMES
+from rmin_pin.robots.registry import ROBOT_NAMES
 from rmin_pin.statics.equilibrium import forward_geometrico_static, inverse_geometrico_static
 
 _DEFAULT_P = (0.0, -0.48)  # [m] configuration Co of Table 4

@@ -26,9 +26,11 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from rmin_pin.core.urdf_import import check_model, design_from_model
 from rmin_pin.errors import ModelError
-from rmin_pin.robots.parameters import GRAVITY, RobotParameters, robot_parameters
-from rmin_pin.robots.urdf import closure_sidecar, parameters_from_sidecar, urdf_string
+from rmin_pin.robots.parameters import GRAVITY, RobotParameters
+from rmin_pin.robots.registry import DesignLike, design_of
+from rmin_pin.robots.urdf import closure_sidecar, urdf_string
 
 __all__ = ["Robot", "LagrangianTerms", "PointForce", "as_robot", "load", "load_files"]
 
@@ -82,27 +84,47 @@ def _check_vector(name: str, value, size: int) -> np.ndarray:
 class Robot:
     """A planar robot of the paper on Pinocchio: the opened tree and its closures.
 
-    Build it with :func:`load` (built-in robots) or :func:`load_files` (a URDF and
-    its closure sidecar). A ``Robot`` owns a Pinocchio ``Model`` and its ``Data``:
-    it is cheap to create and not meant to be shared between threads.
+    Build it with :func:`load` (a built-in name, a design file or a design, with
+    overrides) or :func:`load_files` (a URDF and its closure sidecar). A ``Robot``
+    owns a Pinocchio ``Model`` and its ``Data``: it is cheap to create and not meant
+    to be shared between threads. It pickles by its design (a worker rebuilds it).
 
     Parameters
     ----------
     params : RobotParameters
-        Parameters of the robot (Tables 1-2).
-    urdf : str
-        URDF text of the opened tree.
-    sidecar : dict
-        Closure sidecar (see :mod:`rmin_pin.robots.urdf`).
+        The design (Tables 1-2 for the built-in robots).
+    urdf : str, optional
+        URDF text of the opened tree; default: written from the design. When given,
+        the Pinocchio model built from it is checked against the design
+        (:func:`rmin_pin.core.urdf_import.check_model`).
+    sidecar : dict, optional
+        Closure sidecar (see :mod:`rmin_pin.robots.urdf`); default: written from the
+        design.
+
+    Raises
+    ------
+    ModelError
+        A URDF that Pinocchio cannot read or that contradicts the design.
     """
 
-    def __init__(self, params: RobotParameters, urdf: str, sidecar: dict) -> None:
+    def __init__(
+        self, params: RobotParameters, urdf: str | None = None, sidecar: dict | None = None
+    ) -> None:
+        if not isinstance(params, RobotParameters):
+            raise TypeError(f"expected a design (RobotParameters), got {type(params).__name__}")
         self.params = params
+        self.design = params
         self.name = params.name
+        self.design_hash = params.design_hash
+        given = urdf is not None
+        urdf = urdf_string(params) if urdf is None else urdf
+        sidecar = closure_sidecar(params) if sidecar is None else sidecar
         try:
             self.model = pin.buildModelFromXML(urdf)
         except Exception as exc:  # pinocchio raises ValueError/RuntimeError
             raise ModelError(f"cannot build a Pinocchio model from the URDF: {exc}") from exc
+        if given:
+            check_model(self.model, params)
         self.model.gravity.linear = np.array([0.0, 0.0, -GRAVITY])
         self.data = self.model.createData()
         self.urdf = urdf
@@ -546,26 +568,60 @@ class Robot:
         return dtau, tau, LX, LZ, C, fpx, fpz
 
     def __repr__(self) -> str:
-        return f"Robot({self.name!r}, nq={self.nq}, closures={len(self.constraint_models)})"
+        return (
+            f"Robot({self.name!r}, design={self.design_hash[:8]}, nq={self.nq}, "
+            f"closures={len(self.constraint_models)})"
+        )
+
+    def __reduce__(self):
+        # Pinocchio's RigidConstraintModel does not pickle: a robot travels as its design
+        return (Robot, (self.params,))
 
 
-def load(name: str = "rmin") -> Robot:
-    """Load a built-in robot: ``"rmin"``, ``"rmin_plus"`` or ``"fivebar"``.
+def load(design: DesignLike | Robot = "rmin", **overrides: object) -> Robot:
+    """Load a robot from a built-in name, a design file or a design, with overrides.
 
-    The URDF and the closure sidecar are generated from :mod:`rmin_pin.robots.parameters`
-    (they equal the committed files under ``urdf/``, a test checks it).
+    Parameters
+    ----------
+    design : str, pathlib.Path, RobotParameters or Robot
+        ``"rmin"``, ``"rmin_plus"``, ``"fivebar"``, the path of a design file
+        (``.toml``, :mod:`rmin_pin.robots.design_file`), a design, or a robot (its
+        design is taken).
+    **overrides
+        Dotted design keys (see :mod:`rmin_pin.robots.keys`), passed as a dict:
+        ``load("rmin", **{"spring.stiffness": 200.0})``; ``__`` may stand for the dot
+        (``spring__stiffness=200.0``).
+
+    Raises
+    ------
+    ModelError
+        An unknown name or an unreadable design file.
+    ParameterError
+        An unknown key or a value that is not physical.
     """
-    params = robot_parameters(name)
-    return Robot(params, urdf_string(params), closure_sidecar(params))
+    if isinstance(design, Robot):
+        if not overrides:
+            return design
+        design = design.params
+    keys = {k.replace("__", "."): v for k, v in overrides.items()}
+    return Robot(design_of(design, keys))
 
 
 def load_files(urdf_path: str | Path, sidecar_path: str | Path | None = None) -> Robot:
     """Load a robot from a URDF file and its ``.closures.json`` sidecar.
 
+    The masses, inertias, centres of mass and joint placements are read from the URDF
+    (through Pinocchio), the rest from the sidecar, every field of which is read
+    (:mod:`rmin_pin.core.urdf_import`). The file is also parsed with yourdfpy, whose
+    errors name what is malformed.
+
     Raises
     ------
     ModelError
-        If a file is missing or malformed.
+        A missing or malformed file, a URDF that is not of the R-Min family, or a
+        sidecar that contradicts the URDF.
+    ParameterError
+        A value that is not physical (e.g. a negative mass in the URDF).
     """
     urdf_path = Path(urdf_path)
     if sidecar_path is None:
@@ -573,22 +629,42 @@ def load_files(urdf_path: str | Path, sidecar_path: str | Path | None = None) ->
     try:
         urdf = urdf_path.read_text()
         sidecar = json.loads(Path(sidecar_path).read_text())
-    except (OSError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ModelError(f"cannot read robot files {urdf_path}, {sidecar_path}: {exc}") from exc
-    return Robot(parameters_from_sidecar(sidecar), urdf, sidecar)
+    if isinstance(sidecar, dict) and sidecar.get("urdf") not in (None, urdf_path.name):
+        raise ModelError(
+            f"sidecar {sidecar_path} is for {sidecar.get('urdf')!r}, not {urdf_path.name!r}"
+        )
+    _parse_with_yourdfpy(urdf_path)
+    try:
+        model = pin.buildModelFromXML(urdf)
+    except Exception as exc:  # pinocchio raises ValueError/RuntimeError
+        raise ModelError(f"cannot build a Pinocchio model from {urdf_path}: {exc}") from exc
+    design = design_from_model(model, urdf, sidecar)
+    return Robot(design, urdf, sidecar)
 
+
+def _parse_with_yourdfpy(path: Path) -> None:
+    """Parse a URDF file with yourdfpy (imported here only: it is slow to import)."""
+    import yourdfpy
+
+    try:
+        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
+    except Exception as exc:  # yourdfpy raises lxml and its own errors
+        raise ModelError(f"malformed URDF {path}: {exc}") from exc
+    if not urdf.validate():
+        raise ModelError(f"invalid URDF {path}: {'; '.join(map(str, urdf.errors))}")
 
 
 def as_robot(robot: Robot | RobotParameters | str) -> Robot:
-    """A :class:`Robot` from a robot, a design (:class:`RobotParameters`) or a built-in name.
+    """A :class:`Robot` from a robot, a design (:class:`RobotParameters`), a built-in
+    name or a design file.
 
     The one conversion every function that accepts "a robot or a design or a name"
-    uses, so that each of them takes all three.
+    uses, so that each of them takes all of these.
     """
     if isinstance(robot, Robot):
         return robot
-    if isinstance(robot, RobotParameters):
-        return Robot(robot, urdf_string(robot), closure_sidecar(robot))
-    if isinstance(robot, str):
+    if isinstance(robot, RobotParameters | str | Path):
         return load(robot)
     raise TypeError(f"expected a Robot, a design or a robot name, got {type(robot).__name__}")

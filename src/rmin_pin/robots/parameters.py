@@ -11,8 +11,15 @@ and joint angles are relative (Eq. 1).
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 import math
+import numbers
 from dataclasses import dataclass, field, replace
+from functools import cached_property
+
+from rmin_pin.errors import ParameterError
 
 GRAVITY = 9.81  # [m/s^2], Appendix A
 
@@ -23,9 +30,38 @@ __all__ = [
     "PreloadBar",
     "WorkingMode",
     "RobotParameters",
-    "ROBOT_NAMES",
-    "robot_parameters",
+    "Design",
+    "LINK_ROLES",
 ]
+
+#: Names of the links of a leg in design keys, proximal to distal: link (i, 1), the
+#: part (i, 2) of the distal arm before the passive joint and the part (i, 3) after it
+#: (R-Min; the five-bar's distal link is ``distal_1``).
+LINK_ROLES = ("proximal", "distal_1", "distal_2")
+
+
+def _number(name: str, value: object, *, minimum: float = 0.0, strict: bool = True) -> float:
+    """``value`` as a finite float >= minimum (> if strict), or ParameterError."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(name, value, "must be a real number")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ParameterError(name, value, "must be finite")
+    if v < minimum or (strict and v == minimum):
+        raise ParameterError(name, value, f"must be {'>' if strict else '>='} {minimum:g}")
+    return v
+
+
+def _interval(name: str, value: object) -> tuple[float, float]:
+    try:
+        lo, hi = value  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, "must be a pair (lower, upper) [rad]") from None
+    lo = _number(name, lo, minimum=-math.inf, strict=False)
+    hi = _number(name, hi, minimum=-math.inf, strict=False)
+    if not lo < hi:
+        raise ParameterError(name, value, "lower bound must be below the upper bound")
+    return (lo, hi)
 
 
 @dataclass(frozen=True)
@@ -52,6 +88,22 @@ class Link:
     com: float  # [m]
     radius: float  # [m]
 
+    def validated(self, prefix: str, *, zero_length: bool = False) -> Link:
+        """This link with its fields checked (ParameterError naming ``prefix.field``)."""
+        length = _number(f"{prefix}.length", self.length, strict=not zero_length)
+        com = _number(f"{prefix}.com", self.com, minimum=-math.inf, strict=False)
+        if not 0.0 <= com <= length:
+            raise ParameterError(
+                f"{prefix}.com", self.com, f"centre of mass outside the link [0, {length:g}] m"
+            )
+        return Link(
+            length=length,
+            mass=_number(f"{prefix}.mass", self.mass),
+            inertia=_number(f"{prefix}.inertia", self.inertia),
+            com=com,
+            radius=_number(f"{prefix}.radius", self.radius),
+        )
+
 
 @dataclass(frozen=True)
 class PreloadSpring:
@@ -73,6 +125,17 @@ class PreloadSpring:
     stiffness: float  # [N/m]
     free_length: float  # [m]
     count: int = 1
+
+    def validated(self) -> PreloadSpring:
+        """This spring with its fields checked (ParameterError naming ``spring.*``)."""
+        count = self.count
+        if isinstance(count, bool) or not isinstance(count, numbers.Integral) or count < 1:
+            raise ParameterError("spring.count", self.count, "must be an integer >= 1")
+        return PreloadSpring(
+            stiffness=_number("spring.stiffness", self.stiffness, strict=False),
+            free_length=_number("spring.free_length", self.free_length, strict=False),
+            count=int(self.count),
+        )
 
     @property
     def kt(self) -> float:
@@ -119,7 +182,8 @@ class RobotParameters:
     Attributes
     ----------
     name : str
-        ``"rmin"``, ``"rmin_plus"`` or ``"fivebar"`` for the built-in robots.
+        A label (``"rmin"``, ``"rmin_plus"``, ``"fivebar"`` for the built-in robots);
+        not part of :attr:`design_hash`.
     base_half_width : float
         Half of O11 O21 [m]; O11 = (-b, 0), O21 = (+b, 0).
     legs : tuple of tuple of Link
@@ -140,6 +204,87 @@ class RobotParameters:
     motor_torque_limit: float = 23.9  # [N m]
     working_mode: WorkingMode = field(default_factory=WorkingMode)
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ParameterError("name", self.name, "must be a non-empty string")
+        set_ = object.__setattr__
+        set_(self, "base_half_width", _number("base_half_width", self.base_half_width))
+        set_(
+            self,
+            "motor_torque_limit",
+            _number("motor_torque_limit", self.motor_torque_limit),
+        )
+        legs = self.legs
+        if len(legs) != 2 or len(legs[0]) != len(legs[1]) or len(legs[0]) not in (2, 3):
+            raise ParameterError(
+                "legs", legs, "two legs of 2 (five-bar) or 3 (R-Min) links each are needed"
+            )
+        symmetric = legs[0] == legs[1]
+        checked = []
+        for i, leg in enumerate(legs, start=1):
+            prefix = "" if symmetric else f"leg{i}."
+            checked.append(
+                tuple(
+                    link.validated(prefix + role)
+                    for link, role in zip(leg, LINK_ROLES, strict=False)
+                )
+            )
+        set_(self, "legs", (checked[0], checked[1]))
+        if (len(legs[0]) == 3) != (self.preload is not None):
+            raise ParameterError(
+                "preload",
+                None if self.preload is None else "preload bar",
+                "R-Min (3 links per leg) needs a preload bar, the five-bar (2) has none",
+            )
+        if self.preload is not None:
+            bar = self.preload
+            rod = bar.rod.validated("rod")
+            spring = bar.spring.validated()
+            if spring.free_length >= rod.length:
+                raise ParameterError(
+                    "spring.free_length",
+                    bar.spring.free_length,
+                    f"must be shorter than the rod (rod.length = {rod.length:g} m)",
+                )
+            set_(
+                self,
+                "preload",
+                PreloadBar(
+                    rod=rod, sleeve=bar.sleeve.validated("sleeve", zero_length=True), spring=spring
+                ),
+            )
+        wm = self.working_mode
+        set_(
+            self,
+            "working_mode",
+            WorkingMode(
+                q11=_interval("working_mode.q11", wm.q11),
+                q21=_interval("working_mode.q21", wm.q21),
+                z_max=_number("working_mode.z_max", wm.z_max, minimum=-math.inf, strict=False),
+                qi3=_interval("working_mode.qi3", wm.qi3),
+                theta1=_interval("working_mode.theta1", wm.theta1),
+                theta2=_interval("working_mode.theta2", wm.theta2),
+            ),
+        )
+
+    @cached_property
+    def design_hash(self) -> str:
+        """Stable content hash of the design (16 hex digits of a SHA-256).
+
+        Computed from every parameter except :attr:`name`, written as canonical JSON
+        (sorted keys, shortest round-trip floats): two designs with the same physics
+        have the same hash, whatever they are called, on every machine.
+        """
+        content = dataclasses.asdict(self)
+        del content["name"]
+        text = json.dumps(content, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
+    def label(self) -> str:
+        """``name`` and the first digits of the hash, e.g. ``"rmin (3f2a9c1d)"``."""
+        return f"{self.name} ({self.design_hash[:8]})"
+
     @property
     def is_underactuated(self) -> bool:
         """True for R-Min (passive joints O_i3 and a preload bar)."""
@@ -157,47 +302,5 @@ class RobotParameters:
         return replace(self, preload=replace(self.preload, spring=spring))
 
 
-PROXIMAL_RADIUS = 0.015  # [m], tube 30 x 5 mm
-DISTAL_RADIUS = 0.010  # [m], tube 20 x 2 mm
-
-# Table 1 (restored in READING.md)
-_PROXIMAL = Link(length=0.28, mass=6.92, inertia=0.0348, com=0.0148, radius=PROXIMAL_RADIUS)
-_DISTAL_1 = Link(length=0.2, mass=0.302, inertia=0.007, com=0.126, radius=DISTAL_RADIUS)
-_DISTAL_2 = Link(length=0.2, mass=0.250, inertia=0.0037, com=0.086, radius=DISTAL_RADIUS)
-_ROD = Link(length=0.87, mass=0.54, inertia=0.173, com=0.429, radius=DISTAL_RADIUS)
-_SLEEVE = Link(length=0.0, mass=0.81, inertia=0.004, com=0.0, radius=DISTAL_RADIUS)
-SPRING_RMIN = PreloadSpring(stiffness=111.2, free_length=0.0827)
-SPRING_RMIN_PLUS = PreloadSpring(stiffness=239.2, free_length=0.1025)
-# Table 2
-_FIVEBAR_DISTAL = Link(length=0.40, mass=0.59, inertia=0.0348, com=0.213, radius=DISTAL_RADIUS)
-
-ROBOT_NAMES = ("rmin", "rmin_plus", "fivebar")
-
-
-def robot_parameters(name: str) -> RobotParameters:
-    """Parameters of a built-in robot.
-
-    Parameters
-    ----------
-    name : str
-        One of ``"rmin"`` (default spring, kt = 111.2 N/m), ``"rmin_plus"`` (kt =
-        239.2 N/m) or ``"fivebar"`` (Table 2).
-
-    Raises
-    ------
-    ValueError
-        If ``name`` is not a built-in robot (the message lists the names).
-    """
-    leg3 = (_PROXIMAL, _DISTAL_1, _DISTAL_2)
-    if name in ("rmin", "rmin_plus"):
-        spring = SPRING_RMIN if name == "rmin" else SPRING_RMIN_PLUS
-        return RobotParameters(
-            name=name,
-            base_half_width=0.125,
-            legs=(leg3, leg3),
-            preload=PreloadBar(rod=_ROD, sleeve=_SLEEVE, spring=spring),
-        )
-    if name == "fivebar":
-        leg2 = (_PROXIMAL, _FIVEBAR_DISTAL)
-        return RobotParameters(name=name, base_half_width=0.125, legs=(leg2, leg2), preload=None)
-    raise ValueError(f"unknown robot {name!r}; built-in robots are {', '.join(ROBOT_NAMES)}")
+#: A design of the R-Min family (the name the issues and docs use).
+Design = RobotParameters

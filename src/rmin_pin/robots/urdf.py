@@ -1,14 +1,19 @@
-"""URDF of the opened tree plus a loop-closure sidecar, generated from :mod:`params`.
+"""URDF of the opened tree plus a loop-closure sidecar, written from a design.
 
 A URDF cannot describe a closed chain, so each robot is written as
 
 * ``<name>.urdf``: the opened kinematic tree (legs 1 and 2 and, for R-Min, the preload
   bar: a revolute joint ``q4`` at A carrying the sleeve (link 5) and a prismatic joint
-  ``rho`` carrying the rod (link 4) whose frame origin is the end-effector P);
-* ``<name>.closures.json``: the frame pairs to close (planar point closures in the
-  (x, z) plane), the actuated joints, the preload spring and the full parameter set
-  that generated the URDF.
+  ``rho`` carrying the rod (link 4) whose frame origin is the end-effector P). It holds
+  every mass, centre of mass, inertia, joint placement and tube radius of the design,
+  the working-mode bounds of the motors and passive joints as joint limits and the
+  motor torque limit as their effort limit;
+* ``<name>.closures.json``: only what a URDF cannot say — the frame pairs to close
+  (planar point closures in the (x, z) plane), the actuated joints, the end-effector
+  frame, the preload spring (Eq. A7), the plane and the working mode (11)-(16).
+  :func:`rmin_pin.core.urdf_import.design_from_model` reads every field back.
 
+The XML is written with the standard library (no import cost at ``import rmin_pin``).
 All revolute axes are ``0 -1 0`` so that the paper's angles are counter-clockwise in
 the (x, z) plane with z up (``notes/pinocchio-4.1.md``).
 """
@@ -18,50 +23,36 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
+import tempfile
+import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
-from xml.dom import minidom
 
-import numpy as np
-import yourdfpy
-from yourdfpy.urdf import (
-    Color,
-    Cylinder,
-    Geometry,
-    Inertial,
-    Joint,
-    Limit,
-    Link,
-    Material,
-    Robot,
-    Sphere,
-    Visual,
-)
-
-from rmin_pin.errors import ModelError
-from rmin_pin.robots.parameters import (
-    Link as LinkParams,
-)
-from rmin_pin.robots.parameters import (
-    PreloadBar,
-    PreloadSpring,
-    RobotParameters,
-    WorkingMode,
-    robot_parameters,
-)
+from rmin_pin.robots.parameters import Link as LinkParams
+from rmin_pin.robots.parameters import RobotParameters
 
 __all__ = [
     "urdf_string",
     "closure_sidecar",
     "write_robot_files",
-    "parameters_from_sidecar",
+    "write_design_files",
+    "SIDECAR_FORMAT",
+    "SPRING_ENERGY",
     "URDF_FILE_STEMS",
+    "TIP_RADIUS",
+    "SLEEVE_HALF_LENGTH",
 ]
 
-#: built-in robot name -> stem of its files in ``urdf/`` (R-Min+ shares R-Min's tree).
+#: built-in robot name -> stem of its files in ``urdf/``.
 URDF_FILE_STEMS = {"rmin": "rmin", "rmin_plus": "rmin_plus", "fivebar": "fivebar"}
+#: Version of the sidecar layout written here (the reader refuses others).
+SIDECAR_FORMAT = 2
+#: The spring energy of Eq. (A7) as the sidecar states it.
+SPRING_ENERGY = "0.5*stiffness*count*(rod_length - rho - free_length)**2"
+TIP_RADIUS = 0.012  # [m], visual of the leg tips
+SLEEVE_HALF_LENGTH = 0.05  # [m], visual of the sleeve
 
-_AXIS = np.array([0.0, -1.0, 0.0])
 _MATERIALS = {
     "proximal": (0.25, 0.25, 0.28, 1.0),
     "distal_1": (0.10, 0.35, 0.85, 1.0),
@@ -69,52 +60,57 @@ _MATERIALS = {
     "preload": (0.10, 0.65, 0.20, 1.0),
     "tip": (0.85, 0.10, 0.10, 1.0),
 }
-_LIMIT_EFFORT = 23.9  # [N m]
 _LIMIT_VELOCITY = 10.0  # [rad/s]
+_ROD_EFFORT = 1000.0  # [N], not an actuator
+_HALF_PI = math.pi / 2
 
 
-def _translation(x: float) -> np.ndarray:
-    T = np.eye(4)
-    T[0, 3] = x
-    return T
+def _num(x: float) -> str:
+    return repr(float(x))
 
 
-def _tube_visual(name: str, x0: float, x1: float, radius: float, material: str) -> Visual:
-    """A cylinder along the link's local x axis from x0 to x1."""
-    T = np.eye(4)
-    # rotate the cylinder's z axis onto x: rotation of +pi/2 about y
-    T[:3, :3] = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
-    T[0, 3] = 0.5 * (x0 + x1)
-    return Visual(
-        name=name,
-        origin=T,
-        geometry=Geometry(cylinder=Cylinder(radius=radius, length=abs(x1 - x0))),
-        material=Material(name=material),
-    )
+def _origin(parent: ET.Element, x: float = 0.0, pitch: float = 0.0) -> None:
+    ET.SubElement(parent, "origin", xyz=f"{_num(x)} 0.0 0.0", rpy=f"0.0 {_num(pitch)} 0.0")
 
 
-def _inertial(link: LinkParams, com: float) -> Inertial:
+def _tube(link: ET.Element, name: str, x0: float, x1: float, radius: float, material: str) -> None:
+    """A cylinder along the link's local x axis from x0 to x1 (URDF cylinders lie along z)."""
+    vis = ET.SubElement(link, "visual", name=name)
+    geo = ET.SubElement(vis, "geometry")
+    ET.SubElement(geo, "cylinder", radius=_num(radius), length=_num(abs(x1 - x0)))
+    _origin(vis, 0.5 * (x0 + x1), _HALF_PI)
+    ET.SubElement(vis, "material", name=material)
+
+
+def _inertial(link: ET.Element, params: LinkParams, com: float) -> None:
     """Planar-rod inertia: J about y and z at the COM, a tiny value about x."""
-    T = _translation(com)
-    J = link.inertia
-    inertia = np.diag([1e-6, J, J])
-    return Inertial(origin=T, mass=link.mass, inertia=inertia)
+    el = ET.SubElement(link, "inertial")
+    _origin(el, com)
+    ET.SubElement(el, "mass", value=_num(params.mass))
+    J = _num(params.inertia)
+    ET.SubElement(el, "inertia", ixx="1e-06", ixy="0.0", ixz="0.0", iyy=J, iyz="0.0", izz=J)
 
 
-def _revolute(name: str, parent: str, child: str, origin: np.ndarray, lim: tuple[float, float]):
-    return Joint(
-        name=name,
-        type="revolute",
-        parent=parent,
-        child=child,
-        origin=origin,
-        axis=_AXIS.copy(),
-        limit=Limit(effort=_LIMIT_EFFORT, velocity=_LIMIT_VELOCITY, lower=lim[0], upper=lim[1]),
-    )
-
-
-def _fixed(name: str, parent: str, child: str, x: float) -> Joint:
-    return Joint(name=name, type="fixed", parent=parent, child=child, origin=_translation(x))
+def _joint(
+    robot: ET.Element,
+    name: str,
+    kind: str,
+    parent: str,
+    child: str,
+    x: float = 0.0,
+    axis: str | None = None,
+    limit: tuple[float, float, float] | None = None,
+) -> None:
+    j = ET.SubElement(robot, "joint", name=name, type=kind)
+    ET.SubElement(j, "parent", link=parent)
+    ET.SubElement(j, "child", link=child)
+    _origin(j, x)
+    if axis is not None:
+        ET.SubElement(j, "axis", xyz=axis)
+    if limit is not None:
+        effort, lo, hi = limit
+        vel = _num(_LIMIT_VELOCITY)
+        ET.SubElement(j, "limit", effort=_num(effort), velocity=vel, lower=_num(lo), upper=_num(hi))
 
 
 def _joint_limits(params: RobotParameters, i: int, j: int) -> tuple[float, float]:
@@ -126,100 +122,93 @@ def _joint_limits(params: RobotParameters, i: int, j: int) -> tuple[float, float
     return (-math.pi, math.pi)
 
 
-def _robot(params: RobotParameters) -> Robot:
-    links: list[Link] = [Link(name="base")]
-    joints: list[Joint] = []
-    roles = (
-        ("proximal", "distal_1", "distal_2")
-        if params.is_underactuated
-        else ("proximal", "distal_1")
-    )
+def _tree(params: RobotParameters) -> ET.Element:
+    robot = ET.Element("robot", name=params.name)
+    ET.SubElement(robot, "link", name="base")
+    roles = ("proximal", "distal_1", "distal_2")
     b = params.base_half_width
+    effort = params.motor_torque_limit
+    joints: list[tuple] = []
     for i, x0 in ((1, -b), (2, b)):
-        parent, origin = "base", _translation(x0)
+        parent, origin = "base", x0
         for j, (link, role) in enumerate(zip(params.legs[i - 1], roles, strict=False), start=1):
             name = f"link_{i}{j}"
-            links.append(
-                Link(
-                    name=name,
-                    inertial=_inertial(link, link.com),
-                    visuals=[_tube_visual(f"{name}_tube", 0.0, link.length, link.radius, role)],
-                )
-            )
-            joints.append(_revolute(f"q{i}{j}", parent, name, origin, _joint_limits(params, i, j)))
-            parent, origin = name, _translation(link.length)
+            el = ET.SubElement(robot, "link", name=name)
+            _inertial(el, link, link.com)
+            _tube(el, f"{name}_tube", 0.0, link.length, link.radius, role)
+            lim = (effort, *_joint_limits(params, i, j))
+            joints.append((f"q{i}{j}", "revolute", parent, name, origin, "0.0 -1.0 0.0", lim))
+            parent, origin = name, link.length
         tip = f"leg{i}_tip"
-        links.append(
-            Link(
-                name=tip,
-                visuals=[
-                    Visual(
-                        name=f"{tip}_ball",
-                        origin=np.eye(4),
-                        geometry=Geometry(sphere=Sphere(radius=0.012)),
-                        material=Material(name="tip"),
-                    )
-                ],
-            )
-        )
-        joints.append(_fixed(f"{tip}_joint", parent, tip, params.legs[i - 1][-1].length))
+        el = ET.SubElement(robot, "link", name=tip)
+        vis = ET.SubElement(el, "visual", name=f"{tip}_ball")
+        ET.SubElement(ET.SubElement(vis, "geometry"), "sphere", radius=_num(TIP_RADIUS))
+        _origin(vis)
+        ET.SubElement(vis, "material", name="tip")
+        joints.append((f"{tip}_joint", "fixed", parent, tip, origin, None, None))
     if params.preload is not None:
         bar = params.preload
-        links.append(
-            Link(
-                name="sleeve",
-                inertial=_inertial(bar.sleeve, bar.sleeve.com),
-                visuals=[_tube_visual("sleeve_tube", -0.05, 0.05, 0.015, "preload")],
-            )
-        )
-        joints.append(_revolute("q4", "base", "sleeve", np.eye(4), (-math.pi, 0.0)))
-        links.append(
-            Link(
-                name="rod",
-                inertial=_inertial(bar.rod, -bar.rod.com),
-                visuals=[_tube_visual("rod_tube", -bar.rod.length, 0.0, bar.rod.radius, "preload")],
-            )
-        )
+        el = ET.SubElement(robot, "link", name="sleeve")
+        _inertial(el, bar.sleeve, bar.sleeve.com)
+        h = SLEEVE_HALF_LENGTH
+        _tube(el, "sleeve_tube", -h, h, bar.sleeve.radius, "preload")
         joints.append(
-            Joint(
-                name="rho",
-                type="prismatic",
-                parent="sleeve",
-                child="rod",
-                origin=np.eye(4),
-                axis=np.array([1.0, 0.0, 0.0]),
-                limit=Limit(effort=1000.0, velocity=10.0, lower=0.0, upper=bar.rod.length),
+            ("q4", "revolute", "base", "sleeve", 0.0, "0.0 -1.0 0.0", (effort, -math.pi, 0.0))
+        )
+        el = ET.SubElement(robot, "link", name="rod")
+        _inertial(el, bar.rod, -bar.rod.com)
+        _tube(el, "rod_tube", -bar.rod.length, 0.0, bar.rod.radius, "preload")
+        joints.append(
+            (
+                "rho",
+                "prismatic",
+                "sleeve",
+                "rod",
+                0.0,
+                "1.0 0.0 0.0",
+                (_ROD_EFFORT, 0.0, bar.rod.length),
             )
         )
-        links.append(Link(name="P"))
-        joints.append(_fixed("P_joint", "rod", "P", 0.0))
-    materials = [Material(name=k, color=Color(rgba=np.array(v))) for k, v in _MATERIALS.items()]
-    return Robot(name=params.name, links=links, joints=joints, materials=materials)
+        ET.SubElement(robot, "link", name="P")
+        joints.append(("P_joint", "fixed", "rod", "P", 0.0, None, None))
+    for args in joints:
+        _joint(robot, *args)
+    for name, rgba in _MATERIALS.items():
+        mat = ET.SubElement(robot, "material", name=name)
+        ET.SubElement(mat, "color", rgba=" ".join(_num(c) for c in rgba))
+    return robot
 
 
 def urdf_string(params: RobotParameters) -> str:
-    """URDF (XML text) of the opened tree of a robot.
+    """URDF (XML text) of the opened tree of a design.
 
     Parameters
     ----------
     params : RobotParameters
-        The robot, e.g. ``robot_parameters("rmin")``.
+        The design, e.g. ``robot_parameters("rmin")``.
     """
-    xml = yourdfpy.URDF(robot=_robot(params), build_scene_graph=False, load_meshes=False)
-    text = xml.write_xml_string()
-    text = text.decode() if isinstance(text, bytes) else text
-    pretty = minidom.parseString(text).toprettyxml(indent="  ")
+    tree = _tree(params)
+    ET.indent(tree, space="  ")
     header = (
-        f"<!-- Generated by rmin_pin.robots.urdf ({params.name}): do not edit;\n"
-        "     regenerate with `python -m rmin_pin.robots.urdf urdf/`. Opened tree: the loop\n"
-        "     closures are in the .closures.json sidecar. -->\n"
+        f"<!-- Generated by rmin_pin.robots.urdf ({params.name}, design "
+        f"{params.design_hash}).\n"
+        "     Opened tree: the loop closures, actuation, spring and working mode are in\n"
+        "     the .closures.json sidecar. Regenerate the built-in robots with\n"
+        "     `python -m rmin_pin.robots.urdf urdf/`. -->\n"
     )
-    lines = pretty.splitlines(keepends=True)
-    return lines[0] + header + "".join(lines[1:])
+    return '<?xml version="1.0" ?>\n' + header + ET.tostring(tree, encoding="unicode") + "\n"
 
 
-def closure_sidecar(params: RobotParameters) -> dict[str, Any]:
-    """The loop-closure sidecar of a robot (see module docstring)."""
+def closure_sidecar(params: RobotParameters, urdf_name: str | None = None) -> dict[str, Any]:
+    """The loop-closure sidecar of a design (see the module docstring).
+
+    Parameters
+    ----------
+    params : RobotParameters
+        The design.
+    urdf_name : str, optional
+        File name of the URDF beside it (default ``<stem>.urdf``).
+    """
     if params.is_underactuated:
         coordinates = ["q11", "q12", "q13", "q21", "q22", "q23", "q4", "rho"]
         closures = [
@@ -227,14 +216,15 @@ def closure_sidecar(params: RobotParameters) -> dict[str, Any]:
             {"name": "leg2", "frame1": "leg2_tip", "frame2": "P", "type": "planar_point_xz"},
         ]
         end_effector = "P"
-        spring = params.preload.spring  # type: ignore[union-attr]
+        bar = params.preload
+        assert bar is not None
         preload: dict[str, Any] | None = {
             "joint": "rho",
-            "stiffness": spring.stiffness,
-            "count": spring.count,
-            "free_length": spring.free_length,
-            "rod_length": params.preload.rod.length,  # type: ignore[union-attr]
-            "energy": "0.5*kt*(rod_length - rho - free_length)**2",
+            "stiffness": bar.spring.stiffness,
+            "count": bar.spring.count,
+            "free_length": bar.spring.free_length,
+            "rod_length": bar.rod.length,
+            "energy": SPRING_ENERGY,
         }
     else:
         coordinates = ["q11", "q12", "q21", "q22"]
@@ -244,73 +234,62 @@ def closure_sidecar(params: RobotParameters) -> dict[str, Any]:
         end_effector = "leg1_tip"
         preload = None
     return {
+        "format": SIDECAR_FORMAT,
         "robot": params.name,
-        "urdf": f"{URDF_FILE_STEMS.get(params.name, params.name)}.urdf",
+        "urdf": urdf_name or f"{URDF_FILE_STEMS.get(params.name, params.name)}.urdf",
         "plane": "xz",
         "coordinates": coordinates,
         "actuated": ["q11", "q21"],
         "closures": closures,
         "end_effector": end_effector,
         "preload_spring": preload,
-        "parameters": dataclasses.asdict(params),
+        "motor_torque_limit": params.motor_torque_limit,
+        "working_mode": {
+            k: list(v) if isinstance(v, tuple) else v
+            for k, v in dataclasses.asdict(params.working_mode).items()
+        },
     }
 
 
-def parameters_from_sidecar(sidecar: dict[str, Any]) -> RobotParameters:
-    """Rebuild the :class:`RobotParameters` stored in a sidecar.
-
-    Raises
-    ------
-    ModelError
-        If the sidecar lacks or has malformed parameters.
-    """
+def _atomic_write(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        p = sidecar["parameters"]
-        legs = tuple(tuple(LinkParams(**link) for link in leg) for leg in p["legs"])
-        preload = None
-        if p["preload"] is not None:
-            pr = p["preload"]
-            preload = PreloadBar(
-                rod=LinkParams(**pr["rod"]),
-                sleeve=LinkParams(**pr["sleeve"]),
-                spring=PreloadSpring(**pr["spring"]),
-            )
-        wm = WorkingMode(
-            **{k: tuple(v) if isinstance(v, list) else v for k, v in p["working_mode"].items()}
-        )
-        return RobotParameters(
-            name=p["name"],
-            base_half_width=p["base_half_width"],
-            legs=legs,  # type: ignore[arg-type]
-            preload=preload,
-            motor_torque_limit=p["motor_torque_limit"],
-            working_mode=wm,
-        )
-    except (KeyError, TypeError) as exc:
-        raise ModelError(
-            f"malformed closure sidecar: missing or bad parameter field ({exc})"
-        ) from exc
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_design_files(
+    params: RobotParameters, directory: str | Path, stem: str | None = None
+) -> tuple[Path, Path]:
+    """Write ``<stem>.urdf`` and ``<stem>.closures.json`` of a design (atomically).
+
+    Returns the two paths. ``stem`` defaults to the design's name.
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    stem = stem or URDF_FILE_STEMS.get(params.name, params.name)
+    urdf_path = directory / f"{stem}.urdf"
+    side_path = directory / f"{stem}.closures.json"
+    _atomic_write(urdf_path, urdf_string(params))
+    sidecar = closure_sidecar(params, urdf_path.name)
+    _atomic_write(side_path, json.dumps(sidecar, indent=2) + "\n")
+    return urdf_path, side_path
 
 
 def write_robot_files(
     directory: str | Path, names: tuple[str, ...] = ("rmin", "rmin_plus", "fivebar")
 ) -> list[Path]:
-    """Write ``<stem>.urdf`` and ``<stem>.closures.json`` for built-in robots.
+    """Write the files of built-in robots; ``python -m rmin_pin.robots.urdf urdf/``
+    regenerates the committed ones. Returns the paths written."""
+    from rmin_pin.robots.registry import robot_parameters
 
-    Returns the paths written. ``python -m rmin_pin.robots.urdf urdf/`` regenerates the
-    committed files.
-    """
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    written = []
+    written: list[Path] = []
     for name in names:
-        params = robot_parameters(name)
-        stem = URDF_FILE_STEMS[name]
-        urdf_path = directory / f"{stem}.urdf"
-        urdf_path.write_text(urdf_string(params))
-        side_path = directory / f"{stem}.closures.json"
-        side_path.write_text(json.dumps(closure_sidecar(params), indent=2) + "\n")
-        written += [urdf_path, side_path]
+        written += write_design_files(robot_parameters(name), directory)
     return written
 
 
