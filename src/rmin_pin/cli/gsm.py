@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from rmin_pin.core.robot import load
-from rmin_pin.robots.registry import ROBOT_NAMES
+from rmin_pin.cli._design_args import add_design_arguments, robot_from_args
 from rmin_pin.statics.equilibrium import forward_geometrico_static, inverse_geometrico_static
 
 
@@ -16,7 +15,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="equilibrium of the geometrico-static model (forward --qa or inverse --p)",
         description="Print the equilibrium as JSON (radians, metres, newtons, newton-metres).",
     )
-    p.add_argument("--robot", choices=ROBOT_NAMES, default="rmin")
+    add_design_arguments(p)
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--qa", nargs=2, type=float, metavar=("Q11", "Q21"), help="motor angles [rad]")
     g.add_argument("--p", nargs=2, type=float, metavar=("X", "Z"), help="end-effector position [m]")
@@ -25,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    robot = load(args.robot)
+    robot = robot_from_args(args)
     if args.qa is not None:
         eq = forward_geometrico_static(robot, args.qa, payload=args.payload)
     else:

@@ -8,13 +8,12 @@ import json
 import math
 from pathlib import Path
 
-from rmin_pin.core.robot import load
+from rmin_pin.cli._design_args import add_design_arguments, robot_from_args
 from rmin_pin.robots.configurations import (
     IMPACT_CONFIGURATIONS,
     contact_point,
     impact_configuration,
 )
-from rmin_pin.robots.registry import ROBOT_NAMES
 from rmin_pin.statics.equilibrium import inverse_geometrico_static
 
 
@@ -25,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Writes stiffness.json and stiffness.png under --out and prints the JSON "
         "(SI units; angles in radians, with degrees beside).",
     )
-    p.add_argument("--robot", choices=ROBOT_NAMES, default="rmin")
+    add_design_arguments(p)
     p.add_argument(
         "--config", choices=list(IMPACT_CONFIGURATIONS), default="Co", help="Table 4 row"
     )
@@ -54,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     from rmin_pin.safety.assessment import assess_contact
     from rmin_pin.viz.plots_stiffness import EllipseCase, stiffness_ellipses_figure
 
-    robot = load(args.robot)
+    robot = robot_from_args(args)
     cfg = impact_configuration(args.config)
     p = cfg.p if args.p is None else tuple(args.p)
     eq = inverse_geometrico_static(robot, p)

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from rmin_pin.robots.registry import ROBOT_NAMES
+from rmin_pin.cli._design_args import add_design_arguments, robot_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "fig4_inverse_condition_numbers.png, fig5_boundary_decomposition.png and "
         "fig6_workspaces.png as in the paper. Progress on stderr.",
     )
-    p.add_argument("--robot", choices=ROBOT_NAMES, default="rmin")
+    add_design_arguments(p)
     p.add_argument(
         "--torque-limit",
         type=float,
@@ -54,8 +54,12 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     kw = dict(resolution=args.resolution, processes=args.processes, progress=not args.no_progress)
-    names = ("rmin", "fivebar", "rmin_plus") if args.paper_figures else (args.robot,)
-    maps = {n: compute_workspace(load(n), **kw) for n in names}
+    if args.paper_figures:
+        robots = [load(n) for n in ("rmin", "fivebar", "rmin_plus")]
+    else:
+        robots = [robot_from_args(args)]
+    names = tuple(r.name for r in robots)
+    maps = {r.name: compute_workspace(r, **kw) for r in robots}
     summaries = {}
     for name, free in maps.items():
         wmap = free.with_torque_limit(args.torque_limit)
