@@ -27,9 +27,14 @@ def test_simulate_equilibrium_is_held(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "extra",
-    [["--qg", "-3.14159", "0", "0", "0"], ["--qg", "-2.25", "-0.89"], ["--t", "-1"]],
+    "extra, code",
+    [
+        (["--qg", "-3.14159", "0", "0", "0"], 3),  # no loop closure there: a domain failure
+        (["--qg", "-2.25", "-0.89"], 2),  # wrong size: an input error
+        (["--t", "-1"], 2),
+    ],
 )
-def test_simulate_bad_input(tmp_path, capsys, extra):
-    assert main(["simulate", "--robot", "rmin", "--out", str(tmp_path), *extra]) == 2
-    assert "error" in capsys.readouterr().err
+def test_simulate_bad_input(tmp_path, capsys, extra, code):
+    assert main(["simulate", "--robot", "rmin", "--out", str(tmp_path), *extra]) == code
+    err = capsys.readouterr().err
+    assert "error" in err and len(err.strip().splitlines()[-1:]) == 1

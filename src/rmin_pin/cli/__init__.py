@@ -3,6 +3,11 @@
 Each sub-command lives in its own module of this package and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` (called with the
 parsed arguments, returning an exit code). Modules are discovered automatically.
+
+Exit codes: 0 success; 2 an input error (a bad option value, an unphysical design
+parameter, a malformed file: one line on stderr naming it); 3 a domain failure (no
+equilibrium, outside the workspace, a solver that did not converge, a singular
+configuration: one line); 1 an unexpected error. ``--debug`` shows the traceback.
 """
 
 from __future__ import annotations
@@ -10,20 +15,43 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
+import re
 import sys
 
-from rmin_pin.errors import RMinError
+from rmin_pin.errors import (
+    ClosureError,
+    ConvergenceError,
+    NoEquilibriumError,
+    RMinError,
+    SingularityError,
+    WorkspaceError,
+)
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "EXIT_INPUT", "EXIT_DOMAIN"]
+
+EXIT_INPUT = 2  #: bad input (argparse's own code for usage errors)
+EXIT_DOMAIN = 3  #: the model has no answer for this input
+_DOMAIN_ERRORS = (ClosureError, ConvergenceError, NoEquilibriumError, SingularityError,
+                  WorkspaceError)
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser that reads ``-1e-3`` as a negative number, not as an option."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="rmin-pin",
         description="R-Min robot and five-bar: statics, workspace, dynamics, control, "
         "stiffness, impacts (SI units, radians).",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
         if info.name.startswith("_"):
             continue
@@ -40,9 +68,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except RMinError as exc:
-        print(f"rmin-pin {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    except (RMinError, ValueError, TypeError, OSError) as exc:
+        if args.debug:
+            raise
+        code = EXIT_DOMAIN if isinstance(exc, _DOMAIN_ERRORS) else EXIT_INPUT
+        message = " ".join(str(exc).split()) or type(exc).__name__
+        print(f"rmin-pin {args.command}: error: {message}", file=sys.stderr)
+        return code
 
 
 if __name__ == "__main__":  # pragma: no cover
