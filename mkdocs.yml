@@ -8,6 +8,7 @@ theme:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  - Designs: designs.md
   - Theory: theory.md
   - Dynamics: dynamics.md
   - Viewer: viewer.md
