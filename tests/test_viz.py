@@ -246,6 +246,54 @@ def test_bad_input_raises_clear_errors(rmin, fivebar):
         viewer.url()
 
 
+def test_bad_overlay_input_leaves_the_previous_overlay(rmin):
+    viewer = RobotViewer(rmin, server=False)
+    viewer.add_polyline([[-0.3, -0.6], [0.3, -0.6]], name="boundary")
+    before = normalised(page_commands(viewer.static_html()))
+    with pytest.raises(ValueError, match="colour"):
+        viewer.add_polyline([[-0.3, -0.5], [0.3, -0.5]], name="boundary", color=(2.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="colour"):
+        viewer.add_ellipse(np.eye(2), [0.0, -0.4], name="boundary", color=-1)
+    with pytest.raises(ValueError, match="overlay name"):
+        viewer.add_marker([0.0, -0.4], name="a/b")
+    assert viewer.overlays() == ["boundary"]
+    assert normalised(page_commands(viewer.static_html())) == before
+
+
+def test_import_viz_imports_meshcat_only_for_a_viewer():
+    code = (
+        "import sys\n"
+        "def heavy():\n"
+        "    top = {m.split('.')[0] for m in sys.modules}\n"
+        "    return sorted(top & {'meshcat', 'matplotlib'})\n"
+        "import rmin_pin.viz\n"
+        "from rmin_pin.viz import RobotViewer, motor_sliders\n"
+        "from rmin_pin.viz.viewer import RobotViewer as V, motor_sliders as s\n"
+        "assert V is RobotViewer and s is motor_sliders\n"
+        "print(heavy())\n"
+        "RobotViewer(__import__('rmin_pin').load('fivebar'), server=False)\n"
+        "print(heavy())\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.split("\n")
+    assert out[:2] == ["[]", "['meshcat']"]
+
+
+def test_viz_exports_are_sorted_and_resolve_to_their_modules():
+    import importlib
+
+    import rmin_pin.viz as viz
+
+    assert viz.__all__ == sorted(viz.__all__)
+    for name in viz.__all__:
+        obj = getattr(viz, name)
+        assert getattr(importlib.import_module(obj.__module__), name) is obj
+        assert name in dir(viz)
+    with pytest.raises(AttributeError, match="no_such_name"):
+        viz.no_such_name  # noqa: B018
+
+
 def test_ifmd_axis_along_direction_with_foam_on_the_contact_point(rmin):
     viewer = RobotViewer(rmin, server=False)
     point, angle = np.array([0.155, -0.354]), np.radians(-45.0)

@@ -1,0 +1,88 @@
+"""Trajectories as viewer frames: resampling at a frame rate, and the meshcat clip.
+
+A trajectory (times, tree configurations) is interpolated linearly at a fixed frame
+rate, so a clip lasts as long as the trajectory (real time); the clip keys the pose of
+every visual of the robot at every frame.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+import numpy as np
+
+from rmin_pin.viz.scene import meshcat_module
+
+__all__ = ["animation_clip", "trajectory_frames"]
+
+
+def trajectory_frames(times, qs, nq: int, fps: float) -> tuple[np.ndarray, np.ndarray]:
+    """Times and configurations of a trajectory resampled at ``fps`` frames per second.
+
+    Parameters
+    ----------
+    times : array_like, shape (N,)
+        Strictly increasing times [s].
+    qs : array_like, shape (N, nq)
+        Tree configurations at those times.
+    nq : int
+        Size of a tree configuration.
+    fps : float
+        Frames per second of trajectory time [1/s].
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Frame times ``times[0] + k / fps`` up to ``times[-1]`` [s], shape (n,), and the
+        configurations linearly interpolated at them, shape (n, nq).
+
+    Raises
+    ------
+    ValueError
+        On shapes that do not match, values that are not finite, times that do not
+        increase or a frame rate that is not positive.
+    """
+    t = np.asarray(times, dtype=float)
+    q = np.asarray(qs, dtype=float)
+    if t.ndim != 1 or t.size < 1:
+        raise ValueError(f"times must be a 1-D array, got shape {t.shape}")
+    if q.shape != (t.size, nq):
+        raise ValueError(
+            f"qs must have shape ({t.size}, {nq}) (one tree configuration per time), got {q.shape}"
+        )
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
+        raise ValueError("times and qs must be finite")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("times must be strictly increasing")
+    if not (math.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be positive, got {fps}")
+    n = int(math.floor((t[-1] - t[0]) * fps + 1e-9)) + 1
+    tf = t[0] + np.arange(n) / fps
+    qf = np.column_stack([np.interp(tf, t, q[:, j]) for j in range(q.shape[1])])
+    return tf, qf
+
+
+def animation_clip(root, frame_poses: Iterable[dict[str, np.ndarray]], fps: float):
+    """meshcat animation keying the visuals under ``root["robot"]`` frame by frame.
+
+    Parameters
+    ----------
+    root : meshcat.Visualizer
+        The scene root of the robot (``/meshcat/<prefix>``).
+    frame_poses : iterable of dict
+        For each frame, the 4 x 4 pose of each visual node, by name.
+    fps : float
+        Frame rate of the clip [1/s].
+
+    Returns
+    -------
+    meshcat.animation.Animation
+    """
+    mc = meshcat_module()
+    anim = mc.animation.Animation(default_framerate=fps)
+    for k, poses in enumerate(frame_poses):
+        with anim.at_frame(root, k) as frame:
+            for name, pose in poses.items():
+                frame["robot"][name].set_transform(pose)
+    return anim
