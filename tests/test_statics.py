@@ -308,7 +308,7 @@ def test_cli_gsm_prints_json():
         capture_output=True,
         text=True,
     )
-    assert bad.returncode == 2 and "out of reach" in bad.stderr
+    assert bad.returncode == 3 and "out of reach" in bad.stderr  # domain failure
 
 
 def test_motor_angles_below_minus_pi_stay_in_the_working_mode(fivebar):

@@ -11,12 +11,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from rmin_pin.core.robot import Robot
+from rmin_pin.robots.parameters import RobotParameters
+
+
+class Robot(Protocol):
+    """What this module needs of a robot (:class:`rmin_pin.core.robot.Robot`)."""
+
+    params: RobotParameters
+
+    def point(self, name: str, q: np.ndarray) -> np.ndarray: ...
 
 __all__ = [
     "ImpactConfiguration",
@@ -27,9 +34,18 @@ __all__ = [
     "distal_arm_normal",
 ]
 
-#: Point hit on the distal arm in Co/So, per robot structure (Sec. 5.2.1): O23 for
-#: R-Min, the middle of link (2, 2) (0.2 m from O22) for the five-bar.
+#: Point hit on the distal arm in Co/So for the paper's robots (Sec. 5.2.1): O23 for
+#: R-Min, the middle of link (2, 2) (0.2 m from O22) for the five-bar. Any design:
+#: :func:`distal_contact_point`.
 DISTAL_CONTACT = {"rmin": "O23", "fivebar": "link_22@0.2"}
+
+
+def distal_contact_point(design: RobotParameters) -> str:
+    """The point hit on the distal arm of leg 2 in Co/So (Sec. 5.2.1): the passive joint
+    O23 of an R-Min design, the middle of link (2, 2) of a five-bar design."""
+    if design.is_underactuated:
+        return "O23"
+    return f"link_22@{design.legs[1][1].length / 2:g}"
 
 
 @dataclass(frozen=True)
@@ -93,7 +109,7 @@ def contact_point(robot: Robot, config: ImpactConfiguration | str) -> str:
         config = impact_configuration(config)
     if not config.on_distal_arm:
         return "P"
-    return DISTAL_CONTACT["rmin" if robot.underactuated else "fivebar"]
+    return distal_contact_point(robot.params)
 
 
 def distal_arm_normal(robot: Robot, q: np.ndarray, leg: int = 2) -> np.ndarray:
