@@ -31,6 +31,7 @@ PACKAGE = "rmin_pin"
 #: Layer order: a module may import its own layer and the ones before it.
 LAYERS = (
     "errors",
+    "files",
     "robots",
     "core",
     "statics",
@@ -38,6 +39,7 @@ LAYERS = (
     "control",
     "safety",
     "impact",
+    "explore",
     "viz",
     "report",
     "cli",

@@ -17,6 +17,7 @@ import importlib
 import pkgutil
 import re
 import sys
+from pathlib import Path
 
 from rmin_pin.errors import (
     ClosureError,
@@ -26,6 +27,7 @@ from rmin_pin.errors import (
     SingularityError,
     WorkspaceError,
 )
+from rmin_pin.files import OutputError, output_directory
 
 __all__ = ["main", "build_parser", "EXIT_INPUT", "EXIT_DOMAIN"]
 
@@ -67,6 +69,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        if args.command != "design" and isinstance(getattr(args, "out", None), str | Path):
+            output_directory(args.out)
+        html = getattr(args, "html", None)
+        if isinstance(html, str) and Path(html).is_dir():
+            raise OutputError(f"--html {html}: is a folder, expected a file name")
         return int(args.func(args) or 0)
     except (RMinError, ValueError, TypeError, OSError) as exc:
         if args.debug:

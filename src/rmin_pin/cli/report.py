@@ -11,7 +11,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("report", help="regenerate the paper's figures and numbers")
     p.add_argument("--out", default="report", help="output directory")
     p.add_argument("--tiny", action="store_true", help="tiny settings (seconds; for tests)")
-    p.add_argument("--only", nargs="*", default=None, help="section names to run")
+    p.add_argument("--only", nargs="+", default=None, help="section names to run")
     p.set_defaults(func=run)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
 from rmin_pin.cli._design_args import add_design_arguments, robot_from_args
@@ -39,7 +40,41 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="compute R-Min, R-Min+ and the five-bar and write Figs. 4-6 (ignores --robot)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help=f"run a grid of more than {MAX_CELLS:,} cells (about 1 mm; memory grows with it)",
+    )
     p.set_defaults(func=run)
+
+
+#: Largest grid run without --force (about 1 mm for the paper's robots, ~0.2 GB).
+MAX_CELLS = 2_000_000
+
+
+def _estimated_cells(robot, resolution: float) -> int:
+    """Cells of the grid of :func:`compute_workspace`: the half-disc of reach below the base."""
+    design = robot.params
+    reach = sum(link.length for link in design.legs[0])
+    width = 2 * (design.base_half_width + reach)
+    return int(width / resolution + 1) * int(reach / resolution + 1)
+
+
+def _check(args: argparse.Namespace, robots) -> None:
+    """Refuse bad values and oversized grids before any work starts."""
+    if args.torque_limit is not None and not (
+        args.torque_limit > 0 and math.isfinite(args.torque_limit)
+    ):
+        raise ValueError(f"--torque-limit must be a positive torque [N m], got {args.torque_limit}")
+    if not (math.isfinite(args.resolution) and args.resolution > 0):
+        raise ValueError(f"--resolution must be a positive length [m], got {args.resolution}")
+    cells = sum(_estimated_cells(r, args.resolution) for r in robots)
+    if cells > MAX_CELLS and not args.force:
+        raise ValueError(
+            f"--resolution {args.resolution:g} m gives about {cells:,} cells "
+            f"(~{cells * 64 / 1e9:.1f} GB), more than {MAX_CELLS:,}: use a coarser "
+            "resolution or --force"
+        )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -51,13 +86,14 @@ def run(args: argparse.Namespace) -> int:
         plot_workspaces,
     )
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    kw = dict(resolution=args.resolution, processes=args.processes, progress=not args.no_progress)
     if args.paper_figures:
         robots = [load(n) for n in ("rmin", "fivebar", "rmin_plus")]
     else:
         robots = [robot_from_args(args)]
+    _check(args, robots)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    kw = dict(resolution=args.resolution, processes=args.processes, progress=not args.no_progress)
     names = tuple(r.name for r in robots)
     maps = {r.name: compute_workspace(r, **kw) for r in robots}
     summaries = {}

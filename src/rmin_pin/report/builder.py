@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from rmin_pin.files import atomic_write_text, directory_lock, output_directory
+
 __all__ = ["Section", "ReportSettings", "SECTIONS", "section", "write_report"]
 
 
@@ -65,16 +67,40 @@ def write_report(
     only: tuple[str, ...] | None = None,
     progress: bool = True,
 ) -> Path:
-    """Run every registered section and write ``index.md`` under ``out``.
+    """Run every registered section (or those named in ``only``) and write
+    ``index.md`` under ``out``.
+
+    The folder is locked while the report runs (:func:`rmin_pin.files.directory_lock`)
+    and ``index.md`` is replaced atomically once every section has succeeded: a failed
+    run leaves the previous report as it was.
 
     Returns the path of ``index.md``.
+
+    Raises
+    ------
+    ValueError
+        An unknown section name in ``only``, or an empty ``only`` (names the sections).
+    rmin_pin.files.OutputError
+        ``out`` is a file, or in use by another run.
     """
     from tqdm import tqdm
 
     _load_sections()
     settings = settings or ReportSettings()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    names = [n for n, _ in SECTIONS]
+    if only is not None:
+        unknown = [n for n in only if n not in names]
+        if unknown or not only:
+            raise ValueError(
+                f"unknown report section(s) {', '.join(map(repr, unknown)) or '(none given)'}; "
+                f"sections are {', '.join(names)}"
+            )
+    out = output_directory(out)
+    with directory_lock(out):
+        return _write(out, settings, only, progress, tqdm)
+
+
+def _write(out: Path, settings: ReportSettings, only, progress: bool, tqdm) -> Path:
     chosen = [(n, f) for n, f in SECTIONS if only is None or n in only]
     parts = ["# rmin_pin: reproduction of the R-Min paper\n"]
     figures: list[str] = []
@@ -91,9 +117,7 @@ def write_report(
     parts.append(
         f"\nTotal: {time.perf_counter() - total:.1f} s. Figures: {', '.join(figures) or 'none'}.\n"
     )
-    index = out / "index.md"
-    index.write_text("\n".join(parts))
-    return index
+    return atomic_write_text(out / "index.md", "\n".join(parts))
 
 
 def _load_sections() -> None:
