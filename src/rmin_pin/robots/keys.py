@@ -183,8 +183,9 @@ def with_overrides(
 ) -> RobotParameters:
     """A copy of ``design`` with dotted keys set (see the module docstring).
 
-    Unless ``name`` is among the keys, the new design is named after the old one and
-    its hash (``"rmin-1a2b3c4d"``), so that it never passes for the built-in robot.
+    Unless ``name`` is among the keys, a design whose numbers changed is named after
+    the old one and its hash (``"rmin-1a2b3c4d"``), so that it never passes for the
+    built-in robot; overrides that change nothing return ``design`` itself.
 
     Raises
     ------
@@ -227,6 +228,8 @@ def with_overrides(
         node[leaf] = v
     new = design_from_dict(tree)
     if "name" not in overrides:
+        if new.design_hash == design.design_hash:
+            return design  # the same numbers: the same design, under its own name
         new = dataclasses.replace(new, name=f"{design.name.split('-')[0]}-{new.design_hash[:8]}")
     return new
 
