@@ -17,6 +17,8 @@ Layers (each imports only the ones before it):
 
 from __future__ import annotations
 
+from importlib import metadata as _metadata
+
 from rmin_pin.control.computed_torque import (
     ComputedTorqueController,
     ComputedTorqueGains,
@@ -70,7 +72,10 @@ from rmin_pin.statics.kinematostatics import (
 )
 from rmin_pin.statics.workspace import Exclusion, WorkspaceMap, compute_workspace
 
-__version__ = "0.1.0"
+try:
+    __version__ = _metadata.version("rmin_pin")
+except _metadata.PackageNotFoundError:  # pragma: no cover - a source tree not installed
+    __version__ = "0+unknown"
 
 __all__ = [
     "ROBOT_NAMES",

@@ -46,6 +46,15 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
+def _version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("rmin_pin")
+    except metadata.PackageNotFoundError:  # pragma: no cover
+        return "0+unknown"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="rmin-pin",
@@ -53,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
         "stiffness, impacts (SI units, radians).",
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    parser.add_argument("--version", action="version", version=f"rmin-pin {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
         if info.name.startswith("_"):
