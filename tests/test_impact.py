@@ -13,18 +13,18 @@ import rmin_pin
 from rmin_pin import inverse_geometrico_static
 from rmin_pin.dynamics import lagrange
 from rmin_pin.errors import ImpactSetupError, WorkspaceError
-from rmin_pin.impact.ifmd import (
+from rmin_pin.impact.capsules import LinkGeometry
+from rmin_pin.impact.foam import (
     Face,
     Segments,
     displaced_area,
     displaced_volume,
     foam_contact,
-    ifmd_setting,
-    rigid_impact,
-    shore_a_to_young_modulus,
     silhouette,
 )
-from rmin_pin.impact.scenario import ImpactScenario, _Geometry, simulate_impact
+from rmin_pin.impact.ifmd import ifmd_setting, shore_a_to_young_modulus
+from rmin_pin.impact.rigid import rigid_impact
+from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
 from rmin_pin.robots.configurations import ImpactConfiguration
 
 # ------------------------------------------------------------------ foam law
@@ -218,7 +218,7 @@ def test_capsule_end_points_and_jacobians_match_pinocchio():
     for name in ("rmin", "fivebar"):
         robot = rmin_pin.load(name)
         eq = inverse_geometrico_static(robot, [0.05, -0.46])
-        a, b, ja, jb = _Geometry(robot).points(eq.q)
+        a, b, ja, jb = LinkGeometry(robot).points(eq.q)
         pts = ["O11", "O12", "O13", "T1", "O21", "O22", "O23", "T2"]
         if not robot.underactuated:
             pts = ["O11", "O12", "T1", "O21", "O22", "T2"]
@@ -300,7 +300,7 @@ def test_contact_elsewhere_than_intended_is_rejected_with_location():
 
 
 def test_regression_through_origin_recovers_a_line_and_its_error():
-    from rmin_pin.impact.campaign import regression_through_origin
+    from rmin_pin.impact.analysis import regression_through_origin
 
     v = np.array([0.5, 1.0, 1.5])
     exact = regression_through_origin(v, 300.0 * v)

@@ -11,6 +11,8 @@ __all__ = [
     "SingularityError",
     "WorkspaceError",
     "ImpactSetupError",
+    "MotorSaturationError",
+    "LinkCollisionError",
 ]
 
 
@@ -45,3 +47,21 @@ class WorkspaceError(RMinError):
 class ImpactSetupError(RMinError):
     """An impact scenario cannot be set up as asked: the contact would happen
     elsewhere than at the intended point (the message says where it occurs)."""
+
+
+class MotorSaturationError(ImpactSetupError):
+    """The motors saturate during every approach tried (the ramp and the time are named):
+    the robot cannot reach the impact at the asked speed within its torque limit."""
+
+
+class LinkCollisionError(RMinError):
+    """Two links of the robot overlap during a simulated run (a physical failure).
+
+    Attributes ``t`` (time [s]) and ``links`` (the two link names) carry the data;
+    the message says what happened and when.
+    """
+
+    def __init__(self, message: str, t: float | None = None, links: tuple = ()) -> None:
+        super().__init__(message)
+        self.t = t
+        self.links = tuple(links)

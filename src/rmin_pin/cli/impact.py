@@ -37,7 +37,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=0.5,
         help="impact detector threshold on the motor tracking error [deg]",
     )
-    p.add_argument("--dt-contact", type=float, default=1e-4, help="RK4 step near the foam [s]")
+    p.add_argument("--dt-contact", type=float, default=2e-4, help="RK4 step near the foam [s]")
+    p.add_argument(
+        "--plant",
+        choices=("tree", "reduced"),
+        default="tree",
+        help="opened tree under its closures (default) or the chart qg of Eq. (19)",
+    )
     p.add_argument("--out", type=Path, default=Path("impact_out"))
     p.set_defaults(func=run)
 
@@ -62,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
         ifmd_overrides=tuple(overrides),
         detector_threshold=math.radians(args.detector_deg),
         dt_contact=args.dt_contact,
+        plant=args.plant,
     )
     result = simulate_impact(scenario)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -78,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
                     "contact_position_m",
                     "contact_point_speed_m_s",
                     "ee_speed_m_s",
+                    "secondary_contacts",
                 )
             },
             indent=1,

@@ -11,30 +11,34 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "impact-campaign",
         help="run the impact campaign of Sec. 5.2.2 (resumable) and its analysis",
-        description="Simulate the 18 impact scenarios at ve = 1, 1.5, 2 m/s in parallel "
+        description="Simulate the 18 impact scenarios at ve = 0.25 ... 3 m/s in parallel "
         "processes (one JSON per scenario under OUT/scenarios; finished scenarios are not "
-        "recomputed), then write OUT/analysis.json, OUT/summary.md and Figs. 11, 13-16.",
+        "recomputed), the permissible speeds by bisection on simulated impacts "
+        "(OUT/permissible), then write OUT/analysis.json, OUT/summary.md and Figs. 11, 13-16.",
     )
     p.add_argument("--out", type=Path, default=Path("impact_campaign"))
     p.add_argument("--processes", type=int, default=2)
     p.add_argument("--speeds", type=float, nargs="+", default=None, help="ve(tc) [m/s]")
     p.add_argument("--no-figures", action="store_true")
+    p.add_argument(
+        "--no-permissible", action="store_true", help="skip the bisection of the permissible speeds"
+    )
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from rmin_pin.impact.campaign import (
-        SPEEDS,
-        analyse,
-        markdown_summary,
-        paper_scenarios,
-        run_campaign,
-    )
+    from rmin_pin.impact.analysis import markdown_summary
+    from rmin_pin.impact.campaign import SPEEDS, paper_scenarios, run_study
 
     scenarios = paper_scenarios(args.speeds or SPEEDS)
-    records = run_campaign(args.out, scenarios, args.processes, not args.no_progress)
-    analysis = analyse(records)
+    records, _, analysis = run_study(
+        args.out,
+        scenarios,
+        args.processes,
+        not args.no_progress,
+        permissible=not args.no_permissible,
+    )
     (args.out / "analysis.json").write_text(json.dumps(analysis.as_dict(), indent=1))
     (args.out / "summary.md").write_text(markdown_summary(analysis))
     if not args.no_figures:

@@ -1,6 +1,7 @@
 """The impact campaign of Sec. 5.2.2 and its analysis (Sec. 5.3).
 
-**Scenarios** (:func:`paper_scenarios`), 18 of them, each at ``ve(tc) = 1, 1.5, 2 m/s``:
+**Scenarios** (:func:`paper_scenarios`), 18 of them, each at the speeds ``ve(tc)`` of
+:data:`SPEEDS` (0.25 to 3 m/s; the paper's 1, 1.5, 2 m/s among them, :data:`PAPER_SPEEDS`):
 
 * 8 with the head: R-Min and the five-bar in Co, Cp, So, Sp (Sec. 5.3.1, Fig. 11);
 * 8 with the belly and the leg: both robots in Co and Cp (Sec. 5.3.2, Fig. 14);
@@ -32,27 +33,29 @@ import os
 import time
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
 from rmin_pin.errors import RMinError
-from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
-from rmin_pin.statics.equilibrium import inverse_geometrico_static
+from rmin_pin.impact.analysis import CampaignAnalysis, analyse
+from rmin_pin.impact.permissible import permissible_speed
+from rmin_pin.impact.scenario import ImpactScenario, simulate_impacts
 
 __all__ = [
     "SPEEDS",
+    "PAPER_SPEEDS",
+    "REPORT_SPEEDS",
     "paper_scenarios",
+    "tiny_scenarios",
     "run_campaign",
     "load_records",
-    "Regression",
-    "regression_through_origin",
-    "CampaignAnalysis",
-    "analyse",
+    "run_permissible",
+    "run_study",
 ]
 
-SPEEDS = (1.0, 1.5, 2.0)  # [m/s], Sec. 5.2.2
+PAPER_SPEEDS = (1.0, 1.5, 2.0)  # [m/s], Sec. 5.2.2
+SPEEDS = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)  # [m/s], force-speed curves
+REPORT_SPEEDS = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0)  # [m/s], the report's (6 speeds)
 _BASES = (
     [(r, c, "head") for r in ("rmin", "fivebar") for c in ("Co", "Cp", "So", "Sp")]
     + [(r, c, b) for b in ("belly", "leg") for r in ("rmin", "fivebar") for c in ("Co", "Cp")]
@@ -69,16 +72,17 @@ def paper_scenarios(speeds: Iterable[float] = SPEEDS, **settings) -> list[Impact
     ]
 
 
-def _run_one(scenario: ImpactScenario) -> dict:
-    try:
-        res = simulate_impact(scenario)
-    except RMinError as exc:
-        return {
-            "scenario": asdict(scenario) | {"key": scenario.key},
-            "error": str(exc),
-            "error_type": type(exc).__name__,
-        }
-    return res.summary()
+def _run_group(scenarios: list[ImpactScenario]) -> list[dict]:
+    """Records of scenarios sharing one approach (simulated once)."""
+    out = []
+    for s, res in zip(scenarios, simulate_impacts(scenarios, errors=True), strict=True):
+        if isinstance(res, RMinError):
+            out.append(
+                {"scenario": s.as_dict(), "error": str(res), "error_type": type(res).__name__}
+            )
+        else:
+            out.append(res.summary())
+    return out
 
 
 def _write(path: Path, record: dict) -> None:
@@ -89,8 +93,7 @@ def _write(path: Path, record: dict) -> None:
 
 def _same(record: dict, scenario: ImpactScenario) -> bool:
     stored = dict(record.get("scenario", {}))
-    stored.pop("key", None)
-    want = json.loads(json.dumps(asdict(scenario)))
+    want = json.loads(json.dumps(scenario.as_dict()))
     return stored == want
 
 
@@ -139,21 +142,24 @@ def run_campaign(
         disable=not progress,
     )
     t0 = time.perf_counter()
-    if processes <= 1 or len(todo) <= 1:
-        for s in todo:
-            rec = _run_one(s)
-            _write(folder / f"{s.key}.json", rec)
-            records[s.key] = rec
-            bar.update()
-    else:
-        with ProcessPoolExecutor(max_workers=processes) as pool:
-            futures = {pool.submit(_run_one, s): s for s in todo}
-            for fut in as_completed(futures):
-                s = futures[fut]
-                rec = fut.result()
+    groups: dict[tuple, list[ImpactScenario]] = {}
+    for s in todo:  # the body parts of one approach go to one worker, as designs
+        groups.setdefault(s.approach_key(), []).append(s.portable())
+    if processes <= 1 or len(groups) <= 1:
+        done = (_run_group(g) for g in groups.values())
+        for g, recs in zip(groups.values(), done, strict=True):
+            for s, rec in zip(g, recs, strict=True):
                 _write(folder / f"{s.key}.json", rec)
                 records[s.key] = rec
                 bar.update()
+    else:
+        with ProcessPoolExecutor(max_workers=processes) as pool:
+            futures = {pool.submit(_run_group, g): g for g in groups.values()}
+            for fut in as_completed(futures):
+                for s, rec in zip(futures[fut], fut.result(), strict=True):
+                    _write(folder / f"{s.key}.json", rec)
+                    records[s.key] = rec
+                    bar.update()
     bar.close()
     if todo:
         (Path(out) / "campaign_time.json").write_text(
@@ -175,260 +181,73 @@ def load_records(out: str | Path) -> list[dict]:
     return [json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))]
 
 
-# ------------------------------------------------------------------------ analysis
-@dataclass(frozen=True)
-class Regression:
-    """``F = slope * v`` through the origin (Sec. 5.3.3).
-
-    Attributes
-    ----------
-    slope : float
-        [N s/m].
-    max_error, rms_error : float
-        Largest and RMS relative error of the line at the points.
-    n : int
-        Number of points.
-    """
-
-    slope: float
-    max_error: float
-    rms_error: float
-    n: int
-
-    def speed_for(self, force: float) -> float:
-        """Speed at which the line reaches ``force`` [m/s]."""
-        return force / self.slope
-
-
-def regression_through_origin(v: Iterable[float], f: Iterable[float]) -> Regression:
-    """Least-squares line through the origin of ``f`` against ``v``."""
-    v, f = np.asarray(list(v), float), np.asarray(list(f), float)
-    if v.size < 1 or v.shape != f.shape or not np.all(v > 0):
-        raise ValueError("regression needs matching positive speeds and forces")
-    a = float(v @ f / (v @ v))
-    rel = (a * v - f) / f
-    return Regression(a, float(np.max(np.abs(rel))), float(np.sqrt(np.mean(rel**2))), v.size)
-
-
-@dataclass(frozen=True)
-class CampaignAnalysis:
-    """Tables of Sec. 5.3 from the campaign records (JSON-friendly dicts).
-
-    Attributes
-    ----------
-    peaks : list of dict
-        One row per scenario and speed: robot, config, body, speed, peak force, contact
-        point speed, ...
-    ratios : list of dict
-        ``r = F_fivebar / F_robot`` per config, body and speed (robot R-Min or R-Min+).
-    regressions : list of dict
-        Per scenario: slope against vi and against ve, errors.
-    permissible : list of dict
-        Maximum permissible speeds for the leg and belly thresholds, simulation vs
-        Annex A.
-    failures : list of dict
-        Scenarios that could not be run, with the reason.
-    """
-
-    peaks: list
-    ratios: list
-    regressions: list
-    permissible: list
-    failures: list
-
-    def as_dict(self) -> dict:
-        return asdict(self)
-
-
-def _annex_a(robot_name: str, config: str, body: str) -> dict:
-    """Annex A's estimate at the quasi-static contact configuration."""
-    from rmin_pin.core.robot import load
-    from rmin_pin.impact.ifmd import ifmd_setting
-    from rmin_pin.robots.configurations import contact_point, impact_configuration
-    from rmin_pin.safety.effective_mass import effective_mass
-    from rmin_pin.safety.iso15066 import BodyRegion, paper_setting, transient_contact
-
-    robot = load(robot_name)
-    cfg = impact_configuration(config)
-    eq = inverse_geometrico_static(robot, list(cfg.p))
-    point = contact_point(robot, cfg)
-    m_r = effective_mass(robot, eq, point, cfg.theta_c, motors="free").mass
-    dev = ifmd_setting(body)
-    region = BodyRegion(
-        f"ifmd_{body}", f"IFMD {body}", dev.impactor_mass, dev.spring_stiffness, dev.force_limit
-    )
-    out = {"effective_mass_kg": m_r, "point": point}
-    if dev.force_limit is not None:
-        out["ifmd"] = transient_contact(region, m_r, 1.0).as_dict()
-        iso = paper_setting(body, "iso_ts_15066")
-        out["iso_body_model"] = transient_contact(iso, m_r, 1.0, dev.force_limit).as_dict()
-    else:
-        out["ifmd"] = transient_contact(region, m_r, 1.0, force_limit=1.0).as_dict()
-    return out
-
-
-def analyse(records: list[dict], annex_a: bool = True) -> CampaignAnalysis:
-    """Peak forces, ratios, regressions and permissible speeds (Sec. 5.3)."""
-    ok = [r for r in records if "error" not in r]
-    failures = [{"key": r["scenario"]["key"], "error": r["error"]} for r in records if "error" in r]
-    peaks = sorted(
-        (
-            {
-                "robot": r["robot"],
-                "config": r["config"],
-                "body": r["body"],
-                "speed": r["speed_setpoint_m_s"],
-                "peak_force_N": r["peak_force_N"],
-                "peak_contact_force_N": r["peak_contact_force_N"],
-                "ee_speed_m_s": r["ee_speed_m_s"],
-                "contact_point_speed_m_s": r["contact_point_speed_m_s"],
-                "theta_i_deg": r["theta_i_deg"],
-                "max_strain": r["max_strain"],
-                "contact_duration_s": r["contact_duration_s"],
-                "detection_time_s": r["detection_time_s"],
-                "first_touch_offset_m": r["first_touch_offset_m"],
-            }
-            for r in ok
-        ),
-        key=lambda d: (d["body"], d["config"], d["robot"], d["speed"]),
-    )
-    index = {(p["robot"], p["config"], p["body"], p["speed"]): p for p in peaks}
-    ratios = []
-    for (robot, config, body, speed), p in index.items():
-        if robot == "fivebar":
-            continue
-        fb = index.get(("fivebar", config, body, speed))
-        if fb is not None:
-            ratios.append(
-                {
-                    "robot": robot,
-                    "config": config,
-                    "body": body,
-                    "speed": speed,
-                    "F_fivebar_N": fb["peak_force_N"],
-                    "F_robot_N": p["peak_force_N"],
-                    "r": fb["peak_force_N"] / p["peak_force_N"],
-                }
-            )
-    groups: dict[tuple, list] = {}
-    for p in peaks:
-        groups.setdefault((p["robot"], p["config"], p["body"]), []).append(p)
-    regressions, permissible = [], []
-    for (robot, config, body), rows in sorted(groups.items()):
-        f = [p["peak_force_N"] for p in rows]
-        reg_i = regression_through_origin([p["contact_point_speed_m_s"] for p in rows], f)
-        reg_e = regression_through_origin([p["ee_speed_m_s"] for p in rows], f)
-        regressions.append(
-            {
-                "robot": robot,
-                "config": config,
-                "body": body,
-                "slope_vi_N_s_per_m": reg_i.slope,
-                "max_error_vi": reg_i.max_error,
-                "rms_error_vi": reg_i.rms_error,
-                "slope_ve_N_s_per_m": reg_e.slope,
-                "max_error_ve": reg_e.max_error,
-                "n": reg_i.n,
-            }
-        )
-        from rmin_pin.impact.ifmd import ifmd_setting
-
-        limit = ifmd_setting(body).force_limit
-        if limit is None:
-            continue
-        row = {
-            "robot": robot,
-            "config": config,
-            "body": body,
-            "force_limit_N": limit,
-            "ve_max_m_s": reg_e.speed_for(limit),
-            "vi_max_m_s": reg_i.speed_for(limit),
-        }
-        if annex_a:
-            est = _annex_a(robot, config, body)
-            ratio_ie = np.mean([p["contact_point_speed_m_s"] / p["ee_speed_m_s"] for p in rows])
-            vi_a = est["ifmd"]["max_speed"]
-            row |= {
-                "annex_a_effective_mass_kg": est["effective_mass_kg"],
-                "annex_a_vi_max_m_s": vi_a,
-                "annex_a_ve_max_m_s": vi_a / ratio_ie,
-                "annex_a_iso_body_vi_max_m_s": est["iso_body_model"]["max_speed"],
-            }
-        permissible.append(row)
-    return CampaignAnalysis(peaks, ratios, regressions, permissible, failures)
-
-
 def tiny_scenarios() -> list[ImpactScenario]:
     """Two coarse scenarios (R-Min and five-bar, Co, head, 1 m/s) for quick reports."""
     base = ImpactScenario(t_after=0.05, dt_contact=1e-4, dt_free=5e-4)
     return [replace(base, robot=r) for r in ("rmin", "fivebar")]
 
 
-def markdown_summary(analysis: CampaignAnalysis, speed: float = 1.0) -> str:
-    """Markdown tables of the analysis: peaks and ratios at ``speed``, regressions,
-    permissible speeds, failures."""
-    lines = [f"### Peak forces at ve = {speed:g} m/s and ratios r = F_fivebar / F_robot", ""]
-    lines += [
-        "| body | config | R-Min [N] | R-Min+ [N] | five-bar [N] | r (R-Min) | r (R-Min+) "
-        "| vi R-Min [m/s] | vi five-bar [m/s] |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
-    idx = {
-        (p["robot"], p["config"], p["body"]): p
-        for p in analysis.peaks
-        if abs(p["speed"] - speed) < 1e-9
-    }
-    rat = {
-        (r["robot"], r["config"], r["body"]): r["r"]
-        for r in analysis.ratios
-        if abs(r["speed"] - speed) < 1e-9
-    }
-    keys = sorted({(p["body"], p["config"]) for p in idx.values()})
+# ------------------------------------------------------------- permissible speeds
+def _permissible_one(task) -> dict:
+    scenario, curve = task
+    return permissible_speed(scenario, curve=curve).as_dict()
 
-    def f(robot, config, body, field="peak_force_N", digits=1):
-        p = idx.get((robot, config, body))
-        return "-" if p is None else f"{p[field]:.{digits}f}"
 
-    for body, config in keys:
-        r1 = rat.get(("rmin", config, body))
-        r2 = rat.get(("rmin_plus", config, body))
-        lines.append(
-            f"| {body} | {config} | {f('rmin', config, body)} | {f('rmin_plus', config, body)} "
-            f"| {f('fivebar', config, body)} | {'-' if r1 is None else f'{r1:.2f}'} "
-            f"| {'-' if r2 is None else f'{r2:.2f}'} "
-            f"| {f('rmin', config, body, 'contact_point_speed_m_s', 3)} "
-            f"| {f('fivebar', config, body, 'contact_point_speed_m_s', 3)} |"
-        )
-    lines += ["", "### Regression through the origin F = a vi(tc) (Sec. 5.3.3)", ""]
-    lines += [
-        "| robot | config | body | a vs vi [N s/m] | max err | rms err | a vs ve [N s/m] |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for r in analysis.regressions:
-        lines.append(
-            f"| {r['robot']} | {r['config']} | {r['body']} | {r['slope_vi_N_s_per_m']:.1f} "
-            f"| {100 * r['max_error_vi']:.2f} % | {100 * r['rms_error_vi']:.2f} % "
-            f"| {r['slope_ve_N_s_per_m']:.1f} |"
-        )
-    lines += ["", "### Maximum permissible speeds (ISO/TS 15066 thresholds of Sec. 5.3.2)", ""]
-    lines += [
-        "| robot | config | body | F_max [N] | ve_max sim [m/s] | vi_max sim [m/s] "
-        "| m_eff [kg] | vi_max Annex A (IFMD) [m/s] | ve_max Annex A [m/s] "
-        "| vi_max Annex A (ISO body) [m/s] |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for r in analysis.permissible:
-        a = (
-            f"| {r['annex_a_effective_mass_kg']:.3f} | {r['annex_a_vi_max_m_s']:.2f} "
-            f"| {r['annex_a_ve_max_m_s']:.2f} | {r['annex_a_iso_body_vi_max_m_s']:.2f} |"
-            if "annex_a_vi_max_m_s" in r
-            else "| - | - | - | - |"
-        )
-        lines.append(
-            f"| {r['robot']} | {r['config']} | {r['body']} | {r['force_limit_N']:.0f} "
-            f"| {r['ve_max_m_s']:.2f} | {r['vi_max_m_s']:.2f} " + a
-        )
-    if analysis.failures:
-        lines += ["", "### Scenarios not run", ""]
-        lines += [f"- `{x['key']}`: {x['error']}" for x in analysis.failures]
-    return "\n".join(lines) + "\n"
+def run_permissible(
+    out: str | Path, records: list[dict], scenarios: list[ImpactScenario], processes: int = 2
+) -> dict:
+    """Permissible speeds by simulation for every scenario with a threshold (resumable).
+
+    ``records`` are the campaign's (their force-speed points start the brackets);
+    ``scenarios`` give the settings. Returns ``PermissibleSpeed.as_dict()`` by key
+    ``"<robot>_<config>_<body>"``.
+    """
+    folder = Path(out) / "permissible"
+    folder.mkdir(parents=True, exist_ok=True)
+    by_key = {s.key: s for s in scenarios}
+    groups: dict[str, tuple[ImpactScenario, list]] = {}
+    for rec in records:
+        if "error" in rec:
+            continue
+        s = by_key.get(rec["scenario"]["key"])
+        if s is None or s.ifmd().force_limit is None:
+            continue
+        key = f"{s.robot_name}_{s.configuration().name}_{s.body}"
+        base, curve = groups.setdefault(key, (s.portable(), []))
+        curve.append((rec["speed_setpoint_m_s"], rec["peak_force_N"],
+                      rec["contact_point_speed_m_s"]))  # fmt: skip
+    done, todo = {}, []
+    for key, (s, curve) in groups.items():
+        path = folder / f"{key}.json"
+        stamp = {"scenario": s.as_dict(), "curve": sorted(curve)}
+        if path.exists():
+            rec = json.loads(path.read_text())
+            if rec.get("input") == json.loads(json.dumps(stamp)):
+                done[key] = rec["result"]
+                continue
+        todo.append((key, s, sorted(curve), stamp))
+    tasks = [(s, curve) for _, s, curve, _ in todo]
+    if processes <= 1 or len(tasks) <= 1:
+        results = [_permissible_one(t) for t in tasks]
+    else:
+        with ProcessPoolExecutor(max_workers=processes) as pool:
+            results = list(pool.map(_permissible_one, tasks))
+    for (key, _, _, stamp), res in zip(todo, results, strict=True):
+        _write(folder / f"{key}.json", {"input": stamp, "result": res})
+        done[key] = res
+    return done
+
+
+def run_study(
+    out: str | Path,
+    scenarios: list[ImpactScenario] | None = None,
+    processes: int = 2,
+    progress: bool = True,
+    permissible: bool = True,
+    annex_a: bool = True,
+) -> tuple[list[dict], dict, CampaignAnalysis]:
+    """Campaign, permissible speeds by simulation and analysis (module docstring)."""
+    scenarios = paper_scenarios() if scenarios is None else list(scenarios)
+    records = run_campaign(out, scenarios, processes, progress)
+    perm = run_permissible(out, records, scenarios, processes) if permissible else {}
+    return records, perm, analyse(records, perm, annex_a=annex_a)

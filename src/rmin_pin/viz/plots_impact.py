@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from rmin_pin.impact.campaign import regression_through_origin  # noqa: E402
+from rmin_pin.impact.analysis import regression_through_origin  # noqa: E402
 
 __all__ = [
     "plot_force_profile",
@@ -193,16 +193,16 @@ def fig16_preload(records, path, speed=1.0) -> Path:
     return _save(fig, path)
 
 
-def _stick(ax, robot, qg, color, lw):
-    from rmin_pin.dynamics.reduced import closure
-    from rmin_pin.impact.scenario import _Geometry
+def _stick(ax, robot, q, color, lw):
+    """The robot at tree configuration ``q`` (links and preload rod)."""
+    from rmin_pin.impact.capsules import LinkGeometry
 
-    q = closure(robot, np.asarray(qg)).q
-    for leg in _Geometry(robot).joint_points(q):
+    q = np.asarray(q)
+    for leg in LinkGeometry(robot).joint_points(q):
         pts = np.array(leg)
         ax.plot(pts[:, 0], pts[:, 1], "-o", color=color, lw=lw, ms=3)
-    p = closure(robot, np.asarray(qg)).p
     if robot.underactuated:
+        p = robot.point("P", q)
         u = p / np.linalg.norm(p)
         rod = robot.params.preload.rod.length
         ax.plot([p[0], p[0] - rod * u[0]], [p[1], p[1] - rod * u[1]], color=color, lw=0.8)
@@ -236,8 +236,8 @@ def fig13_snapshots(records, path, configs=("Co", "Cp"), robot_name="rmin", spee
         r = _find(records, robot_name, config, "head", speed)
         if r is None:
             continue
-        _stick(ax, robot, r["contact_qg"], "0.6", 1.5)
-        _stick(ax, robot, r["snapshot_qg_100ms"], "k", 2.0)
+        _stick(ax, robot, r["contact_q"], "0.6", 1.5)
+        _stick(ax, robot, r["snapshot_q_100ms"], "k", 2.0)
         _ifmd(ax, r, r["snapshot_xi_100ms_m"])
         ax.set_aspect("equal")
         ax.set_xlim(-0.45, 0.45)

@@ -10,24 +10,21 @@ from rmin_pin.report.builder import ReportSettings, Section, section
 @section("impact")
 def impact_section(out: Path, settings: ReportSettings) -> Section:
     """Simulated impacts: peak forces, ratios r, regressions, permissible speeds."""
-    from rmin_pin.impact.campaign import (
-        SPEEDS,
-        analyse,
-        markdown_summary,
-        paper_scenarios,
-        run_campaign,
-        tiny_scenarios,
-    )
+    from rmin_pin.impact.analysis import markdown_summary
+    from rmin_pin.impact.campaign import REPORT_SPEEDS, paper_scenarios, run_study, tiny_scenarios
     from rmin_pin.viz import plots_impact as pi
 
-    if settings.quick:
-        scenarios = tiny_scenarios()
-    else:  # every scenario at 1 m/s, and the speed series of Fig. 15 (R-Min, head)
-        scenarios = paper_scenarios((1.0,)) + [
-            s for s in paper_scenarios(SPEEDS[1:]) if s.robot == "rmin" and s.body == "head"
-        ]
-    records = run_campaign(out / "impact_campaign", scenarios, processes=2, progress=False)
-    analysis = analyse(records, annex_a=not settings.quick)
+    # the campaign at the report's size: every scenario at REPORT_SPEEDS (0.25-3 m/s)
+    # and the permissible speeds by simulation; `rmin-pin impact-campaign` runs more
+    scenarios = tiny_scenarios() if settings.quick else paper_scenarios(REPORT_SPEEDS)
+    records, _, analysis = run_study(
+        out / "impact_campaign",
+        scenarios,
+        processes=2,
+        progress=False,
+        permissible=not settings.quick,
+        annex_a=not settings.quick,
+    )
     figures = []
     if not settings.quick:
         for name, fn in (
@@ -47,6 +44,9 @@ def impact_section(out: Path, settings: ReportSettings) -> Section:
         "Paper (Sec. 5.3.1-5.3.2): on the distal arm (Co, So) R-Min's peak force is much "
         "lower than the five-bar's (r > 1), at the end-effector (Cp, Sp) about the same "
         "(r slightly below 1); the paper's measured values are withheld. See "
-        "`docs/impact.md` for the modelling choices.\n\n" + markdown_summary(analysis)
+        "`docs/impact.md` for the modelling choices. The permissible speeds come from "
+        "simulated impacts (bracketing and bisection), not from the fitted line; "
+        "`rmin-pin impact-campaign` computes the same tables with more speeds.\n\n"
+        + markdown_summary(analysis)
     )
     return Section("Impacts on the IFMD (Sec. 5)", md, tuple(figures))

@@ -1,0 +1,359 @@
+"""Approach to the IFMD (Sec. 5.2.1): motion law, free runs and speed calibration.
+
+1. **Motion law** (:func:`approach_trajectory`): a straight line through ``p(tc)``
+   along ``theta_e``, travelled with a quintic ramp up to the speed ``ve`` (peak
+   acceleration ``accel``), a stretch at constant speed through ``p(tc)`` and a ramp
+   down beyond it (which the robot never reaches: it hits the IFMD). Motor
+   references by the quasi-static inverse
+   (:func:`rmin_pin.control.trajectory.motor_reference`); the whole path must lie in
+   the torque-limited workspace.
+2. **Free runs** (no IFMD, :func:`free_run`): the closed loop of the control issue
+   (Eq. 22 on the encoder estimate for R-Min, computed torque for the five-bar,
+   1 kHz, saturation) on the plant until P crosses ``p(tc)``.
+3. **Calibration** (:func:`calibrate_approach`): the measured speed of P at the
+   crossing corrects the commanded speed (R-Min's passive joints swing, so P does
+   not move exactly as the reference) until ``|p'| = ve`` within 0.5 %; while the
+   motors saturate the ramp's acceleration is lowered. The result
+   (:class:`Approach`) keeps the last free run's checkpoints, from which every
+   impact run of that approach (one per body part) restarts
+   (:func:`rmin_pin.impact.loop.restart_index`): the approach does not depend on the
+   IFMD and is simulated once.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rmin_pin.control.computed_torque import ComputedTorqueController, TrackingErrorDetector
+from rmin_pin.control.trajectory import (
+    CartesianLine,
+    CartesianTrajectory,
+    MotorReference,
+    motor_reference,
+)
+from rmin_pin.core.robot import Robot
+from rmin_pin.errors import ImpactSetupError, MotorSaturationError, WorkspaceError
+from rmin_pin.impact.capsules import LinkGeometry
+from rmin_pin.impact.loop import RunLog, closed_loop, hermite
+from rmin_pin.robots.configurations import ImpactConfiguration
+
+__all__ = [
+    "ApproachLaw",
+    "approach_trajectory",
+    "ApproachSettings",
+    "FreeRun",
+    "Approach",
+    "free_run",
+    "calibrate_approach",
+    "SPEED_TARGET",
+]
+
+SPEED_TARGET = 0.005  # relative, goal of the speed correction of the free run
+_MAX_SPEED_PASSES = 5
+_ACCEL_FACTORS = (1.0, 0.7, 0.5, 0.35, 0.25)  # ramp acceleration tried when the motors saturate
+
+
+@dataclass(frozen=True)
+class ApproachLaw:
+    """Ramp up, constant speed, ramp down: ``s(t)`` on a path of length ``length``.
+
+    The ramps are the halves of a quintic point-to-point law (zero acceleration at
+    both ends of each ramp): ramp up over ``d_acc`` in ``t_acc = 1.875 d_acc / v``,
+    peak acceleration ``0.821 v^2 / d_acc``.
+
+    Attributes
+    ----------
+    d_acc, d_cruise, d_dec : float
+        Lengths of the ramp up, the constant-speed part and the ramp down [m].
+    speed : float
+        Cruise speed v [m/s].
+    """
+
+    d_acc: float
+    d_cruise: float
+    d_dec: float
+    speed: float
+
+    def __post_init__(self) -> None:
+        for name in ("d_acc", "d_dec", "speed"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be finite and > 0, got {v}")
+        if not (math.isfinite(self.d_cruise) and self.d_cruise >= 0):
+            raise ValueError(f"d_cruise must be >= 0, got {self.d_cruise}")
+
+    @property
+    def length(self) -> float:
+        return self.d_acc + self.d_cruise + self.d_dec
+
+    @property
+    def t_acc(self) -> float:
+        return 1.875 * self.d_acc / self.speed
+
+    @property
+    def t_dec(self) -> float:
+        return 1.875 * self.d_dec / self.speed
+
+    @property
+    def duration(self) -> float:
+        return self.t_acc + self.d_cruise / self.speed + self.t_dec
+
+    def time_at(self, s: float) -> float:
+        """Time at which the cruise part reaches arc length ``s`` (``d_acc <= s``)."""
+        return self.t_acc + (s - self.d_acc) / self.speed
+
+    def evaluate(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(s, s', s'')`` at times ``t``."""
+        t = np.asarray(t, dtype=float)
+        v, ta, td = self.speed, self.t_acc, self.t_dec
+        t_end_cruise = ta + self.d_cruise / v
+        sa, dsa, ddsa = _quintic(2.0 * self.d_acc, 2.0 * ta, t)
+        sd, dsd, ddsd = _quintic(2.0 * self.d_dec, 2.0 * td, t - t_end_cruise + td)
+        up, down = t < ta, t > t_end_cruise
+        s = np.where(
+            up,
+            sa,
+            np.where(down, self.d_acc + self.d_cruise + sd - self.d_dec, self.d_acc + v * (t - ta)),
+        )
+        ds = np.where(up, dsa, np.where(down, dsd, v))
+        dds = np.where(up, ddsa, np.where(down, ddsd, 0.0))
+        return s, ds, dds
+
+
+def _quintic(length: float, duration: float, t: np.ndarray):
+    r = np.clip(t / duration, 0.0, 1.0)
+    r2 = r * r
+    return (
+        length * r2 * r * (10.0 - 15.0 * r + 6.0 * r2),
+        length / duration * r2 * (30.0 - 60.0 * r + 30.0 * r2),
+        length / duration**2 * r * (60.0 - 180.0 * r + 120.0 * r2),
+    )
+
+
+def approach_trajectory(
+    config: ImpactConfiguration,
+    speed: float,
+    accel: float = 25.0,
+    cruise_before: float = 0.02,
+    cruise_after: float = 0.02,
+) -> tuple[CartesianTrajectory, float]:
+    """Straight approach to ``p(tc)`` along ``theta_e`` at ``speed`` (Sec. 5.2.1).
+
+    Returns the trajectory and the reference time at which it passes ``p(tc)``.
+    """
+    if not (math.isfinite(accel) and accel > 0):
+        raise ValueError(f"accel must be > 0 m/s^2, got {accel}")
+    e = np.array([math.cos(config.theta_e), math.sin(config.theta_e)])
+    d_acc = 0.821 * speed * speed / accel
+    law = ApproachLaw(d_acc, cruise_before + cruise_after, 0.5 * d_acc, speed)
+    pc = np.asarray(config.p, dtype=float)
+    line = CartesianLine(pc - (d_acc + cruise_before) * e, pc + (cruise_after + law.d_dec) * e)
+    return CartesianTrajectory(line, law), law.time_at(d_acc + cruise_before)
+
+
+# ------------------------------------------------------------------ free runs
+@dataclass(frozen=True)
+class ApproachSettings:
+    """What an approach depends on (not the IFMD): the key shared by the body parts.
+
+    Attributes
+    ----------
+    speed : float
+        ``ve(tc)`` [m/s].
+    accel : float
+        Peak acceleration of the ramp [m/s^2] (lowered while the motors saturate).
+    detector_threshold : float
+        Impact detector threshold on the motor tracking error [rad].
+    dt_free : float
+        RK4 step of the free run [s].
+    t_before : float
+        Rest before the move [s].
+    """
+
+    speed: float
+    accel: float
+    detector_threshold: float
+    dt_free: float
+    t_before: float
+
+
+@dataclass(frozen=True, eq=False)
+class FreeRun:
+    """One free run to the crossing of ``p(tc)``.
+
+    Attributes
+    ----------
+    reference : MotorReference
+    command : float
+        Cruise speed of the reference [m/s].
+    accel : float
+        Ramp acceleration [m/s^2].
+    state, time : numpy.ndarray or None, float or None
+        State and time at the crossing of ``p(tc)`` (None if not reached).
+    ee_velocity : numpy.ndarray or None
+        Velocity of P there [m/s].
+    problem : str or None
+        Why the run is not usable (torque saturation, impact detector, p(tc) not
+        reached), with the time.
+    saturated : bool
+        Whether ``problem`` is a motor saturation.
+    log : RunLog
+        The run, with a checkpoint at every controller tick.
+    """
+
+    reference: MotorReference
+    command: float
+    accel: float
+    state: np.ndarray | None
+    time: float | None
+    ee_velocity: np.ndarray | None
+    problem: str | None
+    saturated: bool
+    log: RunLog
+
+
+@dataclass(frozen=True, eq=False)
+class Approach:
+    """A calibrated approach: the free run used and how it was found.
+
+    Attributes
+    ----------
+    run : FreeRun
+        The last free run (``|p'(tc)| = ve`` within 0.5 %), with its checkpoints.
+    passes : int
+        Free runs simulated.
+    """
+
+    run: FreeRun
+    passes: int
+
+
+def _controller(robot: Robot, ref: MotorReference, threshold: float) -> ComputedTorqueController:
+    det = TrackingErrorDetector(threshold=threshold)
+    return ComputedTorqueController(robot, ref, impact_detector=det)
+
+
+def _reference(robot, config, speed, accel) -> tuple[MotorReference, float]:
+    traj, t_ref = approach_trajectory(config, speed, accel)
+    try:
+        ref = motor_reference(robot, traj, dt=2e-3)
+    except WorkspaceError as exc:
+        raise WorkspaceError(
+            f"{robot.name} {config.name} at {speed:.3g} m/s: the approach to "
+            f"p(tc) = {list(config.p)} m along theta_e = "
+            f"{math.degrees(config.theta_e):.1f} deg leaves the workspace: {exc}"
+        ) from exc
+    return ref, t_ref
+
+
+def initial_qg(robot: Robot, ref: MotorReference) -> np.ndarray:
+    """``qg`` of the first reference sample (the quasi-static equilibrium at rest)."""
+    qa, qd = ref.qa[0], ref.qd[0]
+    return np.array([qa[0], qa[1], qd[0], qd[2]]) if robot.underactuated else qa.copy()
+
+
+def free_run(
+    plant, geometry: LinkGeometry, config: ImpactConfiguration, st: ApproachSettings,
+    command: float, accel: float,
+) -> FreeRun:  # fmt: skip
+    """Free run at the cruise speed ``command`` to the crossing of ``p(tc)``."""
+    robot = plant.robot
+    ref, t_ref = _reference(robot, config, command, accel)
+    ctl = _controller(robot, ref, st.detector_threshold)
+    y0 = plant.initial_state(initial_qg(robot, ref))
+    pc = np.asarray(config.p, dtype=float)
+    e = np.array([math.cos(config.theta_e), math.sin(config.theta_e)])
+
+    def progress(y) -> float:
+        tip = geometry.joint_points(plant.tree_state(y)[0])[1][-1]  # tip of leg 2
+        return (tip[0] - pc[0]) * e[0] + (tip[1] - pc[1]) * e[1]
+
+    log, _, _ = closed_loop(
+        plant, ctl, y0, -st.t_before, t_ref + 0.01, st.dt_free, st.dt_free,
+        geometry=geometry, checkpoints=True,
+    )  # fmt: skip
+    ts = np.array(log.t)
+    ys = np.array(log.y)
+    prog = np.array([progress(y) for y in ys])
+    k = int(np.argmax(prog >= 0.0))
+    limit = robot.params.motor_torque_limit - 1e-9
+    taus = np.abs(np.array(log.tau))
+    sat = np.nonzero(np.any(taus >= limit, axis=1))[0]
+    t_sat = None if sat.size == 0 else float(ts[sat[0]])
+
+    def out(state, time, v, problem, saturated=False) -> FreeRun:
+        return FreeRun(ref, command, accel, state, time, v, problem, saturated, log)
+
+    if prog[k] < 0 or k == 0:
+        why = "P does not reach p(tc)"
+        if ctl.impact_time is not None:
+            why += f" (impact detector tripped at t = {ctl.impact_time:.3f} s)"
+        if t_sat is not None:
+            why += f" (motor torques saturated at t = {t_sat:.3f} s)"
+        return out(None, None, None, why, t_sat is not None)
+    # cubic Hermite in time between the bracketing samples, bisection on progress
+    a, b = ts[k - 1], ts[k]
+    ya, yb = ys[k - 1], ys[k]
+    fa, fb = plant.rhs(ya, log.tau[k], None), plant.rhs(yb, log.tau[k], None)
+    lo, hi = a, b
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if progress(hermite(a, ya, fa, b, yb, fb, mid)) >= 0.0:
+            hi = mid
+        else:
+            lo = mid
+    yc = hermite(a, ya, fa, b, yb, fb, hi)
+    _, v = plant.point_velocity("P", yc)
+    if t_sat is not None and t_sat <= hi:
+        return out(yc, hi, v, f"motor torques saturated at t = {t_sat:.3f} s before p(tc)", True)
+    if ctl.impact_time is not None and ctl.impact_time <= hi:
+        why = f"impact detector tripped at t = {ctl.impact_time:.3f} s before p(tc)"
+        return out(yc, hi, v, why)
+    return out(yc, hi, v, None)
+
+
+def calibrate_approach(
+    plant, geometry: LinkGeometry, config: ImpactConfiguration, st: ApproachSettings
+) -> Approach:
+    """Free runs correcting the commanded speed until ``|p'(tc)| = ve`` (module docstring).
+
+    Raises
+    ------
+    WorkspaceError
+        The approach at the asked ramp leaves the workspace.
+    MotorSaturationError
+        The motors saturate before ``p(tc)`` for every ramp tried.
+    ImpactSetupError
+        No usable approach for another reason (the message says which).
+    """
+    passes = 0
+    problem, saturated, run = None, False, None
+    for factor in _ACCEL_FACTORS:
+        accel = st.accel * factor
+        command = st.speed
+        for _ in range(_MAX_SPEED_PASSES):
+            passes += 1
+            try:
+                run = free_run(plant, geometry, config, st, command, accel)
+            except WorkspaceError as exc:
+                if factor == 1.0:
+                    raise
+                problem = f"{problem}; a gentler ramp starts outside the workspace ({exc})"
+                break
+            problem, saturated = run.problem, run.saturated
+            if problem is not None:
+                break
+            ratio = float(np.linalg.norm(run.ee_velocity)) / st.speed
+            if abs(ratio - 1.0) <= SPEED_TARGET:
+                break
+            command /= ratio
+        if problem is None:
+            return Approach(run, passes)
+    what = (
+        f"{plant.robot.name} {config.name} at {st.speed:g} m/s: no usable approach down "
+        f"to a ramp acceleration of {accel:g} m/s^2: {problem}"
+    )
+    raise (MotorSaturationError if saturated else ImpactSetupError)(what)

@@ -1,0 +1,215 @@
+"""The plants of an impact run: the robot (tree or chart of Eq. 19) plus the impactor.
+
+State ``y = [positions; rates; xi; xi'; dissipated; motor work]``: the robot's
+positions and rates, the impactor displacement along the IFMD axis and its rate
+(mass ``mp`` on the spring ``kh``, Sec. 5.1.2), the energy dissipated by the foam and
+the work of the motors (both integrated for the energy balance).
+
+* :class:`TreePlant` (default): the opened tree ``q`` under the loop closures,
+  Pinocchio's constrained dynamics with Baumgarte stabilisation
+  (:class:`rmin_pin.dynamics.constrained.ConstrainedTree`). No chart: it runs
+  through the configurations where the links meeting at P line up.
+* :class:`ReducedPlant` (the former plant, a baseline and a cross-check): the
+  independent coordinates ``qg`` of Eq. (19), ``M qg'' + c = [tau; 0] + S^T Q``
+  (:func:`rmin_pin.dynamics.reduced.reduced_model`); it stops with a ClosureError or a
+  SingularityError where the chart fails.
+
+The foam force enters both as a tree generalised force ``Q``
+(:mod:`rmin_pin.impact.contact`); on the impactor it acts along the axis.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from rmin_pin.core.robot import Robot
+from rmin_pin.dynamics.constrained import BaumgarteGains, ConstrainedTree
+from rmin_pin.dynamics.reduced import closure, reduced_model
+from rmin_pin.impact.contact import ContactModel
+from rmin_pin.impact.foam import ContactState
+from rmin_pin.impact.ifmd import IFMD
+
+__all__ = ["PLANTS", "ImpactPlant", "TreePlant", "ReducedPlant", "impact_plant"]
+
+PLANTS = ("tree", "reduced")
+
+
+class ImpactPlant(Protocol):
+    """What the closed loop needs of a plant."""
+
+    robot: Robot
+    npos: int
+    backend: str
+
+    def rhs(
+        self, y: np.ndarray, tau: np.ndarray, contact: ContactModel | None, cs=None
+    ) -> np.ndarray: ...
+
+    def tree_state(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def initial_state(self, qg: np.ndarray) -> np.ndarray: ...
+
+
+class _Common:
+    """State layout, the impactor and the energy shared by both plants."""
+
+    robot: Robot
+    npos: int
+
+    def _impactor(self, out, y, cs: ContactState, ifmd: IFMD) -> None:
+        n = self.npos
+        dxi = y[2 * n + 1]
+        out[2 * n] = dxi
+        out[2 * n + 1] = (cs.force - ifmd.spring_stiffness * y[2 * n]) / ifmd.impactor_mass
+        out[2 * n + 2] = cs.dissipation_power
+
+    def measurement(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Motor encoders ``(qa, qa')``."""
+        i = self.motor_index
+        return y[i], y[self.npos + i]
+
+    def contact(self, y, contact: ContactModel, details: bool = False, energy: bool = False):
+        n = self.npos
+        q, dq = self.tree_state(y)
+        return contact(q, dq, y[2 * n], y[2 * n + 1], details, energy)
+
+    def point_velocity(self, name: str, y) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity of a named point at state ``y``."""
+        q, dq = self.tree_state(y)
+        return self.robot.point(name, q), self.robot.point_jacobian(name, q) @ dq
+
+    def energy(self, y, contact: ContactModel | None = None) -> float:
+        """Mechanical energy: robot (kinetic + gravity + spring), impactor, foam [J]."""
+        q, dq = self.tree_state(y)
+        E = self.kinetic_energy(y) + self.robot.potential_energy(q)
+        if contact is not None:
+            n, ifmd = self.npos, contact.ifmd
+            xi, dxi = y[2 * n], y[2 * n + 1]
+            E += 0.5 * ifmd.spring_stiffness * xi * xi + 0.5 * ifmd.impactor_mass * dxi * dxi
+            E += self.contact(y, contact, energy=True).elastic_energy
+        return float(E)
+
+
+class TreePlant(_Common):
+    """The opened tree under its closures (Baumgarte), with the impactor."""
+
+    backend = "tree"
+
+    def __init__(self, robot: Robot, gains: BaumgarteGains | None = None) -> None:
+        self.robot = robot
+        self.tree = ConstrainedTree(robot, gains)
+        self.npos = robot.nq
+        self.motor_index = self.tree.motor_index
+
+    def tree_state(self, y):
+        n = self.npos
+        return y[:n], y[n : 2 * n]
+
+    def initial_state(self, qg) -> np.ndarray:
+        """At rest on the closure of ``qg`` (Eq. 19's chart, working mode)."""
+        y = np.zeros(2 * self.npos + 4)
+        y[: self.npos] = closure(self.robot, qg).q
+        return y
+
+    def rhs(self, y, tau, contact: ContactModel | None, cs: ContactState | None = None):
+        """``y'`` for motor torques ``tau`` (``cs``: the contact at ``y`` if known)."""
+        n = self.npos
+        q, v = y[:n], y[n : 2 * n]
+        f = self.tree.joint_force(q, tau)
+        out = np.empty_like(y)
+        out[:n] = v
+        out[2 * n + 3] = tau @ v[self.motor_index]  # motor work
+        if contact is None:
+            out[n : 2 * n] = self.tree.acceleration(q, v, f)
+            out[2 * n : 2 * n + 3] = 0.0
+            return out
+        if cs is None:
+            cs = contact(q, v, y[2 * n], y[2 * n + 1])
+        out[n : 2 * n] = self.tree.acceleration(q, v, f + cs.generalized_force)
+        self._impactor(out, y, cs, contact.ifmd)
+        return out
+
+    def kinetic_energy(self, y) -> float:
+        q, v = self.tree_state(y)
+        return self.tree.kinetic_energy(q, v)
+
+    def closure_forces(self, y, tau, contact: ContactModel | None) -> np.ndarray:
+        """Closure contact forces (3 per closure) at state ``y`` [N]."""
+        self.rhs(y, tau, contact)
+        return self.tree.multipliers()
+
+    def closure_drift(self, y) -> float:
+        """Largest closure residual ``|phi|`` [m] (Baumgarte keeps it small)."""
+        return float(np.max(np.abs(self.tree.closure_residual(self.tree_state(y)[0]))))
+
+
+class ReducedPlant(_Common):
+    """The chart ``qg`` of Eq. (19) (the former plant), with the impactor."""
+
+    backend = "reduced"
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+        self._rm = reduced_model(robot)
+        self.npos = self._rm.ng
+        self.motor_index = np.array([0, 1])
+
+    def _reduced(self, y):
+        n = self.npos
+        return self._rm.reduced_dynamics(y[:n], y[n : 2 * n])
+
+    def tree_state(self, y):
+        rd = self._reduced(y)
+        return rd.q, rd.dq
+
+    def initial_state(self, qg) -> np.ndarray:
+        y = np.zeros(2 * self.npos + 4)
+        y[: self.npos] = qg
+        return y
+
+    def rhs(self, y, tau, contact: ContactModel | None, cs: ContactState | None = None):
+        """``y'`` for motor torques ``tau`` (``cs``: the contact at ``y`` if known)."""
+        n = self.npos
+        rd = self._reduced(y)
+        dqg = y[n : 2 * n]
+        f = -rd.c
+        f[:2] += tau
+        out = np.empty_like(y)
+        out[:n] = dqg
+        out[2 * n + 3] = tau @ dqg[:2]  # motor work
+        if contact is None:
+            out[n : 2 * n] = np.linalg.solve(rd.M, f)
+            out[2 * n : 2 * n + 3] = 0.0
+            return out
+        if cs is None:
+            cs = contact(rd.q, rd.dq, y[2 * n], y[2 * n + 1])
+        out[n : 2 * n] = np.linalg.solve(rd.M, f + rd.S.T @ cs.generalized_force)
+        self._impactor(out, y, cs, contact.ifmd)
+        return out
+
+    def kinetic_energy(self, y) -> float:
+        rd = self._reduced(y)
+        return 0.5 * float(rd.dqg @ rd.M @ rd.dqg)
+
+    def closure_forces(self, y, tau, contact: ContactModel | None) -> np.ndarray:
+        """Multipliers of Eq. (17) at state ``y`` [N] (x, z per closure)."""
+        rd = self._reduced(y)
+        ddqg = self.rhs(y, tau, contact)[self.npos : 2 * self.npos]
+        q_force = None
+        if contact is not None:
+            q_force = self.contact(y, contact).generalized_force
+        return rd.multipliers(ddqg, tau, q_force)
+
+    def closure_drift(self, y) -> float:
+        return 0.0  # the chart closes exactly
+
+
+def impact_plant(kind: str, robot: Robot) -> TreePlant | ReducedPlant:
+    """The plant ``kind`` in :data:`PLANTS` for ``robot``."""
+    if kind == "tree":
+        return TreePlant(robot)
+    if kind == "reduced":
+        return ReducedPlant(robot)
+    raise ValueError(f"plant must be one of {PLANTS}, got {kind!r}")
