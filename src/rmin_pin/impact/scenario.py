@@ -56,7 +56,8 @@ from rmin_pin.impact.plants import PLANTS, impact_plant
 from rmin_pin.impact.result import ImpactResult, SecondaryContact
 from rmin_pin.robots.configurations import ImpactConfiguration, contact_point, distal_arm_normal
 from rmin_pin.robots.configurations import impact_configuration as _impact_configuration
-from rmin_pin.robots.parameters import ROBOT_NAMES, RobotParameters, robot_parameters
+from rmin_pin.robots.parameters import RobotParameters
+from rmin_pin.robots.registry import ROBOT_NAMES, robot_parameters
 from rmin_pin.statics.equilibrium import inverse_geometrico_static
 
 __all__ = [
