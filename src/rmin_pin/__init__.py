@@ -44,6 +44,8 @@ from rmin_pin.errors import (
     SingularityError,
     WorkspaceError,
 )
+from rmin_pin.explore.evaluation import evaluate
+from rmin_pin.explore.sweep import explore
 from rmin_pin.impact.campaign import analyse, run_campaign
 from rmin_pin.impact.scenario import ImpactResult, ImpactScenario, simulate_impact
 from rmin_pin.robots.design_file import read_design, write_design
@@ -114,6 +116,8 @@ __all__ = [
     "design_of",
     "controller_stiffness",
     "effective_mass",
+    "evaluate",
+    "explore",
     "forward_dynamics",
     "forward_geometrico_static",
     "forward_kinemato_static",

@@ -1,0 +1,161 @@
+"""Evaluations as Dask tasks: a local cluster by default, any Dask scheduler otherwise.
+
+:func:`dask_client` gives a :class:`distributed.Client`:
+
+* with a scheduler address (argument, or Dask's ``scheduler-address`` setting, i.e.
+  the environment variable ``DASK_SCHEDULER_ADDRESS``), a client of that cluster,
+  with Dask's security settings (TLS: ``tls://`` addresses and the
+  ``distributed.comm.tls`` configuration, or an explicit
+  :class:`distributed.Security`);
+* without one, a :class:`distributed.LocalCluster` of worker *processes* (one thread
+  each) whose scheduler, workers, nannies and dashboard listen on 127.0.0.1 only.
+
+:func:`evaluate_on` submits one task per design (the task receives the design and the
+settings, never a robot), stores each record in the :class:`ResultTable` as soon as
+it arrives and reports progress on stderr. ``docs/explore.md`` shows how to start a
+scheduler and workers on several machines.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import sys
+import time
+from collections.abc import Iterator, Sequence
+
+from rmin_pin.explore.evaluation import evaluate_design
+from rmin_pin.explore.settings import EvaluationSettings
+from rmin_pin.explore.table import ResultTable
+from rmin_pin.robots.parameters import RobotParameters
+
+__all__ = ["LOCALHOST", "scheduler_address", "dask_client", "evaluate_on", "task_key"]
+
+LOCALHOST = "127.0.0.1"
+
+
+def scheduler_address(scheduler: str | None = None) -> str | None:
+    """``scheduler``, else Dask's ``scheduler-address`` setting (``DASK_SCHEDULER_ADDRESS``)."""
+    if scheduler:
+        return scheduler
+    import dask
+
+    return dask.config.get("scheduler-address", None) or None
+
+
+@contextlib.contextmanager
+def dask_client(
+    scheduler: str | None = None,
+    *,
+    n_workers: int | None = None,
+    security=None,
+    silence_logs: int = logging.WARNING,
+) -> Iterator:
+    """A Dask client for a design study, closed (with its local cluster) on exit.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        ``tcp://HOST:8786`` or ``tls://HOST:8786``; default Dask's
+        ``scheduler-address`` setting, else a local cluster.
+    n_workers : int, optional
+        Workers of the local cluster (default: the number of cores).
+    security : distributed.Security, optional
+        TLS settings; default those of Dask's configuration.
+    silence_logs : int
+        Log level of the local cluster's processes.
+    """
+    from distributed import Client, LocalCluster
+
+    address = scheduler_address(scheduler)
+    if address:
+        kw = {} if security is None else {"security": security}
+        client = Client(address, **kw)
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    cluster = LocalCluster(
+        n_workers=n_workers or os.cpu_count() or 1,
+        threads_per_worker=1,
+        processes=True,
+        host=LOCALHOST,
+        dashboard_address=f"{LOCALHOST}:0",
+        worker_dashboard_address=f"{LOCALHOST}:0",
+        silence_logs=silence_logs,
+        **({} if security is None else {"security": security}),
+    )
+    try:
+        client = Client(cluster)
+        try:
+            yield client
+        finally:
+            client.close()
+    finally:
+        cluster.close()
+
+
+def task_key(design: RobotParameters, settings: EvaluationSettings) -> str:
+    """Dask key of a design's evaluation: the same design and settings, the same key."""
+    return f"rmin-evaluate-{settings.settings_hash}-{design.design_hash}"
+
+
+def evaluate_on(
+    client,
+    designs: Sequence[RobotParameters],
+    table: ResultTable,
+    progress: bool = True,
+    label: str = "explore",
+) -> list[dict]:
+    """Evaluate the designs without a record in ``table`` as Dask tasks.
+
+    Each record is stored as soon as its task ends; the table files are rewritten at
+    most every 2 s and at the end. Returns the records of ``designs`` in order.
+
+    Raises
+    ------
+    Exception
+        The first exception of a task (the other tasks are cancelled; the records
+        already stored stay).
+    """
+    from distributed import as_completed
+
+    todo = {d.design_hash: d for d in designs if d.design_hash not in table}
+    settings = table.settings
+    futures = [
+        client.submit(evaluate_design, d, settings, key=task_key(d, settings), pure=False)
+        for d in todo.values()
+    ]
+    total, done = len({d.design_hash for d in designs}), len(designs) - len(todo)
+    t0, last_save = time.perf_counter(), 0.0
+    _progress(progress, label, done, total, len(todo), 0, t0)
+    computed = 0
+    try:
+        for fut in as_completed(futures):
+            table.add(fut.result())
+            computed += 1
+            _progress(progress, label, done + computed, total, len(todo), computed, t0)
+            if time.perf_counter() - last_save > 2.0:
+                table.save()
+                last_save = time.perf_counter()
+    except BaseException:
+        client.cancel(futures)
+        raise
+    finally:
+        table.save()
+    return [table.record(d.design_hash) for d in designs]
+
+
+def _progress(on: bool, label: str, done: int, total: int, todo: int, computed: int, t0: float):
+    if not on:
+        return
+    elapsed = time.perf_counter() - t0
+    eta = "" if computed == 0 else f", ~{elapsed / computed * (todo - computed):.0f} s left"
+    print(
+        f"{label}: {done}/{total} designs ({total - todo} from earlier runs), "
+        f"{elapsed:.0f} s{eta}",
+        file=sys.stderr,
+        flush=True,
+    )

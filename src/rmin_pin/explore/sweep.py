@@ -1,0 +1,109 @@
+"""Grid sweeps of a design study: validate, plan, evaluate on Dask, tabulate.
+
+:func:`explore` is ``rmin-pin explore --vary ...`` from Python: it builds every design
+of the grid (so that bad input fails before any work), adds them to the results
+folder's plan, evaluates on Dask those without a record and returns the table.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+
+from rmin_pin.explore.cluster import dask_client, evaluate_on
+from rmin_pin.explore.grid import design_grid, parse_vary
+from rmin_pin.explore.settings import EvaluationSettings
+from rmin_pin.explore.table import ResultTable
+from rmin_pin.robots.parameters import RobotParameters
+from rmin_pin.robots.registry import ROBOT_NAMES, design_of
+
+__all__ = ["explore", "reference_designs"]
+
+
+def reference_designs() -> list[RobotParameters]:
+    """The paper's three robots (R-Min, R-Min+, five-bar), to mark on the figures."""
+    return [design_of(name) for name in ROBOT_NAMES]
+
+
+def explore(
+    design: RobotParameters | str | Path = "rmin",
+    vary: Mapping[str, Sequence] | Iterable[str] | None = None,
+    metrics: str | Iterable[str] | None = None,
+    out: str | Path = "explore",
+    *,
+    overrides: Mapping[str, object] | None = None,
+    resolution: float = 0.01,
+    speed: float = 1.0,
+    permissible_speeds: Iterable[float] = (1.0, 1.5, 2.0),
+    references: bool = False,
+    scheduler: str | None = None,
+    n_workers: int | None = None,
+    security=None,
+    client=None,
+    progress: bool = True,
+):
+    """Evaluate a grid of designs on Dask into a resumable table (``docs/explore.md``).
+
+    Parameters
+    ----------
+    design : Design, str or path
+        The base design (a built-in name, a design file or a design).
+    vary : mapping or iterable of str
+        ``{"spring.stiffness": [111.2, 150, 200], ...}`` or the CLI's texts
+        ``["spring.stiffness=50:400:8", "distal.split=0.3,0.5"]``; the grid is their
+        Cartesian product.
+    metrics : str or iterable of str, optional
+        See :mod:`rmin_pin.explore.settings` (default all but ``permissible``).
+    out : path
+        Results folder (:mod:`rmin_pin.explore.table`); an existing one is resumed.
+    overrides : mapping, optional
+        Dotted keys set on the base design before the grid.
+    resolution, speed, permissible_speeds
+        Settings of the metrics (:class:`EvaluationSettings`).
+    references : bool
+        Also evaluate the paper's three robots (rows after the grid).
+    scheduler : str, optional
+        Dask scheduler address; default ``DASK_SCHEDULER_ADDRESS``, else a local
+        cluster on 127.0.0.1 (:func:`rmin_pin.explore.cluster.dask_client`).
+    n_workers : int, optional
+        Workers of the local cluster (default the number of cores).
+    security : distributed.Security, optional
+        TLS settings for a remote scheduler.
+    client : distributed.Client, optional
+        Use this client instead (``scheduler`` and ``n_workers`` are then ignored).
+    progress : bool
+        Progress lines on stderr.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table of the results folder (``results.parquet``, ``results.csv``).
+
+    Raises
+    ------
+    ParameterError
+        Before any evaluation: an unknown key or metric, a value a design does not
+        accept, an empty grid, a results folder of other settings.
+    """
+    base = design_of(design, overrides)
+    settings = EvaluationSettings(
+        metrics=metrics, resolution=resolution, speed=speed,
+        permissible_speeds=tuple(permissible_speeds),
+    )
+    if vary is not None and not isinstance(vary, Mapping):
+        vary = dict(parse_vary(text, base) for text in vary)
+    designs = [p.design for p in design_grid(base, vary or {})]
+    if references:
+        designs += [d for d in reference_designs() if d.design_hash not in
+                    {x.design_hash for x in designs}]
+    table = ResultTable(out, settings)
+    table.add_to_plan(d.design_hash for d in designs)
+    if all(d.design_hash in table for d in designs):
+        table.save()
+        return table.frame()
+    if client is not None:
+        evaluate_on(client, designs, table, progress)
+    else:
+        with dask_client(scheduler, n_workers=n_workers, security=security) as c:
+            evaluate_on(c, designs, table, progress)
+    return table.frame()
