@@ -1,0 +1,138 @@
+"""``rmin-pin explore``: design studies for safety (grids and NSGA-II searches) on Dask."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from rmin_pin.cli._design_args import add_design_arguments, design_from_args
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "explore",
+        help="design study: a grid (--vary) or an NSGA-II search (--search) on Dask",
+        description="Evaluates designs (workspace, static torques, kr and m_eff, impact "
+        "forces, permissible speeds, tracking errors) as Dask tasks and writes under --out "
+        "records/<hash>.json, results.parquet and results.csv (one row per design, with "
+        "its hash and full parameters) and the figures. A killed run resumes where it "
+        "stopped (the same --out). Default: a local cluster on 127.0.0.1; --scheduler "
+        "or DASK_SCHEDULER_ADDRESS for a cluster. Progress on stderr, a JSON summary "
+        "on stdout.",
+    )
+    add_design_arguments(p)
+    p.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=SPEC",
+        help="a grid axis, KEY=START:STOP:COUNT or KEY=A,B,C (repeatable: the grid is "
+        "the product); with --search, a range KEY=LOW:HIGH",
+    )
+    p.add_argument(
+        "--metrics",
+        default="workspace,statics,safety,impact,tracking",
+        help="comma list of workspace, statics, safety, impact, permissible, tracking",
+    )
+    p.add_argument("--resolution", type=float, default=0.01, help="workspace cell [m]")
+    p.add_argument("--speed", type=float, default=1.0, help="ve(tc) of the impacts [m/s]")
+    p.add_argument("--references", action="store_true",
+                   help="also evaluate the paper's rmin, rmin_plus and fivebar")
+    p.add_argument("--out", default="explore", help="results folder (resumed if it exists)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler, tcp://HOST:8786 or tls://HOST:8786 "
+                   "(default DASK_SCHEDULER_ADDRESS, else a local cluster)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="workers of the local cluster (default: the cores)")
+    p.add_argument("--tls-ca-file", default=None, help="TLS CA certificate (tls://)")
+    p.add_argument("--tls-cert", default=None, help="TLS client certificate")
+    p.add_argument("--tls-key", default=None, help="TLS client key")
+    s = p.add_argument_group("search (NSGA-II)")
+    s.add_argument("--search", action="store_true", help="NSGA-II search over the --vary ranges")
+    s.add_argument("--trials", type=int, default=32, help="designs evaluated by the search")
+    s.add_argument("--population", type=int, default=8, help="NSGA-II population size")
+    s.add_argument("--seed", type=int, default=0, help="seed of the sampler")
+    s.add_argument("--objective", action="append", default=[], metavar="COLUMN[:max]",
+                   help="column to minimise (repeatable; default impact.distal.worst_N "
+                   "and impact.ee.worst_N)")
+    s.add_argument("--constraint", action="append", default=[], metavar="COLUMN<=V|>=V",
+                   help="e.g. workspace.area_m2>=0.3 or tracking.max_ee_error_mm<=5")
+    p.add_argument("--no-plots", action="store_true", help="no figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=run)
+
+
+def _security(args: argparse.Namespace):
+    if not (args.tls_ca_file or args.tls_cert or args.tls_key):
+        return None
+    from distributed import Security
+
+    return Security(
+        tls_ca_file=args.tls_ca_file,
+        tls_client_cert=args.tls_cert,
+        tls_client_key=args.tls_key,
+        require_encryption=True,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from rmin_pin.explore.sweep import explore
+
+    base = design_from_args(args)
+    common = dict(
+        metrics=args.metrics,
+        out=args.out,
+        resolution=args.resolution,
+        speed=args.speed,
+        references=args.references,
+        scheduler=args.scheduler,
+        n_workers=args.workers,
+        security=_security(args),
+        progress=not args.no_progress,
+    )
+    if args.search:
+        from rmin_pin.explore.search import search
+
+        result = search(
+            base,
+            args.vary,
+            objectives=args.objective or None,
+            constraints=args.constraint,
+            n_trials=args.trials,
+            population=args.population,
+            seed=args.seed,
+            **common,
+        )
+        df, varied = result.table, list(result.ranges)
+    else:
+        if not args.vary:
+            raise ValueError("explore: give at least one --vary KEY=SPEC (an empty grid)")
+        df = explore(base, args.vary, **common)
+        varied = [text.partition("=")[0].strip() for text in args.vary]
+    out = Path(args.out)
+    figures = [] if args.no_plots else _figures(df, out, varied)
+    summary = {
+        "out": str(out),
+        "rows": int(len(df)),
+        "table": [str(out / "results.parquet"), str(out / "results.csv")],
+        "figures": figures,
+    }
+    if "workspace.area_m2" in df:
+        summary["area_m2"] = dict(zip(df["design_hash"], df["workspace.area_m2"], strict=True))
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
+def _figures(df, out: Path, varied: list[str]) -> list[str]:
+    from rmin_pin.viz.plots_explore import plot_parameter_curves, plot_pareto
+
+    paths = []
+    if "impact.distal.worst_N" in df:
+        paths.append(str(plot_pareto(df, out / "pareto.png")))
+    metrics = [c for c in ("workspace.area_m2", "impact.distal.worst_N", "impact.ee.worst_N",
+                           "tracking.max_ee_error_mm") if c in df]
+    for key in varied:
+        if f"design.{key}" in df or key == "distal.split":
+            paths.append(str(plot_parameter_curves(df, key, metrics, out / f"curves_{key}.png")))
+    return paths

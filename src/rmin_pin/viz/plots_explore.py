@@ -1,0 +1,133 @@
+"""Figures of a design study (issue 15): the Pareto front and one-parameter curves.
+
+Both take the table of :mod:`rmin_pin.explore.table` (a pandas DataFrame, e.g.
+``pandas.read_parquet("DIR/results.parquet")``) and write a PNG (matplotlib, Agg).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from rmin_pin.explore.pareto import non_dominated, split_distal  # noqa: E402
+from rmin_pin.robots.registry import ROBOT_NAMES  # noqa: E402
+
+__all__ = ["plot_pareto", "plot_parameter_curves"]
+
+_LABELS = {"rmin": "R-Min", "rmin_plus": "R-Min+", "fivebar": "five-bar"}
+_MARKERS = {"rmin": "*", "rmin_plus": "P", "fivebar": "X"}
+_UNITS = {
+    "workspace.area_m2": "torque-limited workspace area [m$^2$]",
+    "impact.distal.worst_N": "worst peak force on the distal arm (Co, So) [N]",
+    "impact.ee.worst_N": "worst peak force at the end-effector (Cp, Sp) [N]",
+    "tracking.max_ee_error_mm": "max end-effector tracking error [mm]",
+}
+
+
+def _label(column: str) -> str:
+    return _UNITS.get(column, column)
+
+
+def plot_pareto(
+    frame,
+    path: str | Path,
+    x: str = "impact.distal.worst_N",
+    y: str = "impact.ee.worst_N",
+    color: str = "workspace.area_m2",
+    references=None,
+) -> Path:
+    """Worst peak force on the distal arm against that at the end-effector, coloured by
+    the workspace area, the non-dominated designs joined, the paper's robots marked.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A results table.
+    x, y, color : str
+        Columns (both objectives minimised).
+    references : pandas.DataFrame, optional
+        Rows of the paper's robots; default the rows of ``frame`` named ``rmin``,
+        ``rmin_plus`` or ``fivebar``.
+    """
+    path = Path(path)
+    is_ref = frame["name"].isin(ROBOT_NAMES)
+    refs = frame[is_ref] if references is None else references
+    designs = frame[~is_ref] if references is None else frame
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    xs, ys = designs[x].astype(float).to_numpy(), designs[y].astype(float).to_numpy()
+    c = designs[color].astype(float).to_numpy() if color in designs else None
+    sc = ax.scatter(xs, ys, c=c, cmap="viridis", s=28, edgecolors="k", linewidths=0.3,
+                    label="designs")
+    if c is not None and np.any(np.isfinite(c)):
+        fig.colorbar(sc, ax=ax, label=_label(color))
+    front = non_dominated(np.column_stack([xs, ys]))
+    if np.any(front):
+        order = np.argsort(xs[front])
+        ax.step(xs[front][order], ys[front][order], where="post", color="C3", lw=1.2,
+                label="non-dominated")
+    for _, row in refs.iterrows():
+        name = row["name"]
+        ax.scatter([row[x]], [row[y]], marker=_MARKERS.get(name, "D"), s=160, c="none",
+                   edgecolors="C3" if name == "fivebar" else "k", linewidths=1.5,
+                   label=_LABELS.get(name, name))
+    ax.set_xlabel(_label(x))
+    ax.set_ylabel(_label(y))
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    ax.set_title("Design study: impact forces at 1 m/s (Sec. 5), lower is safer", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def _parameter(frame, key: str):
+    if key == "distal.split":
+        return split_distal(frame)
+    return frame[f"design.{key}"].astype(float)
+
+
+def plot_parameter_curves(
+    frame, key: str, metrics: Sequence[str], path: str | Path
+) -> Path:
+    """Each metric against one design key, one curve per value of the other varied keys.
+
+    Rows of the paper's robots (named ``rmin``, ``rmin_plus``, ``fivebar``) are left
+    out; ``key`` may be ``distal.split`` (computed from the link lengths).
+    """
+    path = Path(path)
+    frame = frame[~frame["name"].isin(ROBOT_NAMES)]
+    xs = _parameter(frame, key)
+    design_cols = [c for c in frame.columns if c.startswith("design.")]
+    others = [c for c in design_cols
+              if c != f"design.{key}" and frame[c].nunique(dropna=False) > 1]
+    if key == "distal.split":
+        others = [c for c in others if not c.startswith(("design.distal_1.", "design.distal_2."))]
+    groups = frame.groupby(others, dropna=False) if others else [((), frame)]
+    metrics = list(metrics) or ["wall_time_s"]
+    fig, axes = plt.subplots(len(metrics), 1, figsize=(6.4, 2.4 * len(metrics)), sharex=True,
+                             squeeze=False)
+    for values, sub in groups:
+        values = values if isinstance(values, tuple) else (values,)
+        label = ", ".join(f"{c[7:]}={v:g}" for c, v in zip(others, values, strict=True)) or None
+        order = np.argsort(xs[sub.index].to_numpy())
+        for ax, m in zip(axes[:, 0], metrics, strict=True):
+            ax.plot(xs[sub.index].to_numpy()[order], sub[m].astype(float).to_numpy()[order],
+                    "o-", ms=4, label=label)
+    for ax, m in zip(axes[:, 0], metrics, strict=True):
+        ax.set_ylabel(_label(m), fontsize=8)
+        ax.grid(alpha=0.3)
+    if others:
+        axes[0, 0].legend(fontsize=7)
+    axes[-1, 0].set_xlabel(key)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
