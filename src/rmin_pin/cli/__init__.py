@@ -79,8 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        if args.command != "design" and isinstance(getattr(args, "out", None), str | Path):
-            output_directory(args.out)
+        out = getattr(args, "out", None)
+        if args.command != "design" and isinstance(out, str | Path) and Path(out).exists():
+            output_directory(out)  # an existing file where a folder is needed
         html = getattr(args, "html", None)
         if isinstance(html, str) and Path(html).is_dir():
             raise OutputError(f"--html {html}: is a folder, expected a file name")

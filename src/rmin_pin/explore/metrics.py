@@ -26,8 +26,8 @@ from rmin_pin.explore.settings import (
     EE_CONFIGURATIONS,
     LIMITED_BODIES,
 )
-from rmin_pin.impact.campaign import regression_through_origin
 from rmin_pin.impact.ifmd import ifmd_setting
+from rmin_pin.impact.permissible import permissible_speed
 from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS, contact_point
 from rmin_pin.safety.effective_mass import effective_mass
@@ -161,8 +161,6 @@ def safety_metric(robot: Robot, checks: dict[str, ConfigurationCheck]) -> dict:
 # ------------------------------------------------------------------ impacts
 def _impact(robot: Robot, config: str, body: str, speed: float) -> tuple[dict, str | None]:
     """``({peak_force, contact_speed, ee_speed}, None)`` or ``({}, reason)``."""
-    # TODO(issue 15): ImpactScenario's ``robot`` is typed as a name; it loads a design
-    # as well (rmin_pin.load), which is what is passed here (workers get designs).
     scenario = ImpactScenario(robot=robot.params, config=config, body=body, speed=speed)
     try:
         res = simulate_impact(scenario)
@@ -215,37 +213,36 @@ def _ifmd_region(body: str) -> BodyRegion:
 def permissible_metric(robot: Robot, record: dict, raw: dict, speed: float, speeds) -> dict:
     """Maximum permissible speeds for the leg and the belly (Sec. 5.3.2-5.3.3).
 
-    Per configuration: the line through the origin of the simulated peak force against
-    the speed of the contact point vi (and of the end-effector ve) over ``speeds``
-    reaches the threshold at ``vi_max`` (``ve_max``); Annex A's
-    ``vi_max = F / sqrt(mu kh)`` with the design's m_eff and the IFMD's mp and kh
-    beside it. Per body region, the smallest over the configurations.
+    Per configuration: the end-effector speed ``ve_max`` at which the simulated peak
+    force equals the IFMD threshold, found by bracketing and bisection on simulated
+    impacts (:func:`rmin_pin.impact.permissible.permissible_speed`, the one
+    implementation the campaign and the report use), seeded with the impacts already
+    simulated at ``speed`` and ``speeds``; the contact-point speed ``vi_max`` there;
+    Annex A's ``vi_max = F / sqrt(mu kh)`` with the design's m_eff and the IFMD's mp
+    and kh beside it. Per body region, the smallest over the configurations.
     """
     out: dict = {}
     for b in LIMITED_BODIES:
         region = _ifmd_region(b)
-        limit = region.transient_force
         worst: list[float] = []
         for c in CONFIGURATIONS:
             key = f"permissible.{c}.{b}"
             reason = record.get(f"impact.{c}.{b}.reason")
-            runs: list[dict] = []
-            if raw[(c, b)]:
-                for v in speeds:
-                    res, why = (raw[(c, b)], None) if abs(v - speed) < 1e-12 else _impact(
-                        robot, c, b, v
-                    )
-                    if why is not None:
-                        reason = f"at {v:g} m/s: {why}"
-                        break
-                    runs.append(res)
             ve_max = vi_max = None
-            if reason is None and runs:
-                f = [r["peak_force"] for r in runs]
-                vi, ve = [r["contact_speed"] for r in runs], [r["ee_speed"] for r in runs]
-                vi_max = regression_through_origin(vi, f).speed_for(limit)
-                ve_max = regression_through_origin(ve, f).speed_for(limit)
-                worst.append(ve_max)
+            if raw[(c, b)] and reason is None:
+                first = raw[(c, b)]
+                curve = [(speed, first["peak_force"], first["contact_speed"])]
+                scenario = ImpactScenario(robot=robot.params, config=c, body=b, speed=speed)
+                try:
+                    found = permissible_speed(scenario, curve=curve)
+                except RMinError as exc:
+                    reason = _reason(exc)
+                else:
+                    ve_max, vi_max = found.ve_max, found.vi_max
+                    if ve_max is None:
+                        reason = found.note
+                    else:
+                        worst.append(ve_max)
             m_eff = record.get(f"safety.{c}.m_eff_kg")
             annex = None if m_eff is None else max_permissible_speed(region, m_eff)
             out[f"{key}.ve_max_m_s"] = ve_max
