@@ -13,6 +13,7 @@ nav:
   - Dynamics: dynamics.md
   - Viewer: viewer.md
   - Impacts: impact.md
+  - Export (MuJoCo, YAML): export.md
   - API reference: api.md
   - Reproduction report (gallery): report/index.md
 plugins:
