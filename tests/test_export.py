@@ -144,7 +144,7 @@ def test_mjcf_mass_matrix_is_pinocchio_crba(mujoco, case):
     order = _order(mujoco, m, robot)
     rng = np.random.default_rng(17)
     worst = 0.0
-    for q in [eq.q, *rng.uniform(-np.pi, np.pi, (5, robot.nq))]:
+    for q in [eq.q.copy(), *rng.uniform(-np.pi, np.pi, (5, robot.nq))]:
         if robot.underactuated:
             q[-1] = abs(q[-1]) % 0.8  # rho inside the rod
         d.qpos[order] = q
