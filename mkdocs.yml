@@ -14,6 +14,7 @@ nav:
   - Viewer: viewer.md
   - Impacts: impact.md
   - Design studies: explore.md
+  - Export (MuJoCo, YAML): export.md
   - API reference: api.md
   - Reproduction report (gallery): report/index.md
 plugins:
