@@ -20,13 +20,12 @@ that have none: nothing is computed twice. A folder of other settings is refused
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
 from rmin_pin.errors import ParameterError
 from rmin_pin.explore.settings import EvaluationSettings
+from rmin_pin.files import atomic_write_bytes
 
 __all__ = ["ResultTable", "write_atomic", "TIMING_COLUMNS"]
 
@@ -36,16 +35,8 @@ TIMING_COLUMNS = ("wall_time_s",)
 
 
 def write_atomic(path: Path, data: bytes | str) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data.encode() if isinstance(data, str) else data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write ``data`` to ``path`` atomically (:mod:`rmin_pin.files`)."""
+    atomic_write_bytes(path, data.encode() if isinstance(data, str) else data)
 
 
 class ResultTable:
