@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from rmin_pin.statics.equilibrium import _tree_blocks, fivebar_like_guess
+from rmin_pin.statics.equilibrium import fivebar_like_guess
 from rmin_pin.statics.kkt import kkt_system
+from rmin_pin.statics.solver import statics_solver
 
 
 def _split(robot, fixed):
@@ -30,8 +31,8 @@ def kkt_residual(robot, fixed: str, value, general: bool = False):
     value = np.asarray(value, dtype=float)
     if not general:
         system = kkt_system(robot)
-        eqs = _tree_blocks(robot, fixed).eqs  # rows of Eq. (4) in tree order
-        order = robot._x_of_t
+        equations = statics_solver(robot).blocks(fixed).equations  # rows of Eq. (4), tree order
+        order = robot.layout.x_of_tree
         x, z = np.empty(n), np.empty(n + 4)
         x[held] = value
 
@@ -40,7 +41,7 @@ def kkt_residual(robot, fixed: str, value, general: bool = False):
             z[:n] = x[order]
             z[n:] = y[n - 2 :]
             system.evaluate(z)
-            return system.F[eqs]
+            return system.residual[equations]
 
         return F_fast
 

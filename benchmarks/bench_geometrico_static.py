@@ -144,7 +144,7 @@ def main() -> None:
         f"fsolve / cold {med['fsolve_general'] / med['cold']:.1f}x"
     )
     # one evaluation of the KKT system (4): the fast planar assembly and the general path
-    z = np.concatenate([ref[0].x[robot._x_of_t], ref[0].lam])
+    z = np.concatenate([ref[0].x[robot.layout.x_of_tree], ref[0].lam])
     fast, general = kkt_system(robot), GeneralKKT(robot)
     t_fast = statistics.median(timed(lambda _: fast.evaluate(z), range(2000), {}))
     t_general = statistics.median(timed(lambda _: general.evaluate(z), range(2000), {}))

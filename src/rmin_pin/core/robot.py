@@ -26,6 +26,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from rmin_pin.core.geometry import polar_chain_rule, polar_coordinates
+from rmin_pin.core.layout import TreeLayout
 from rmin_pin.errors import ModelError
 from rmin_pin.robots.parameters import GRAVITY, RobotParameters, robot_parameters
 from rmin_pin.robots.urdf import closure_sidecar, parameters_from_sidecar, urdf_string
@@ -182,6 +184,8 @@ class Robot:
         else:
             self._bar_joints = ()
         self.constraint_models = self._constraint_models()
+        #: index maps paper <-> tree coordinates and where the closures act (public record)
+        self.layout = TreeLayout.from_model(self.model)
 
     # ------------------------------------------------------------------ points
     def _build_points(self) -> dict[str, tuple[int, np.ndarray]]:
@@ -233,20 +237,20 @@ class Robot:
     # --------------------------------------------------------- coordinates
     def tree_configuration(self, x: np.ndarray) -> np.ndarray:
         """Tree coordinates q from paper coordinates x = [qa; qd; p]."""
+        layout = self.layout
         q = np.empty(self.nq)
-        q[self._tree_of_qa] = x[0:2]
-        q[self._tree_of_qd] = x[2 : 2 + self.nd]
-        if self.underactuated:
-            px, pz = x[-2], x[-1]
-            q[self._q4_rho] = (math.atan2(pz, px), math.hypot(px, pz))
+        q[layout.tree_of_qa] = x[0:2]
+        q[layout.tree_of_qd] = x[2 : 2 + self.nd]
+        if layout.has_preload_bar:
+            q[list(layout.bar_index)] = polar_coordinates(x[-2], x[-1])
         return q
 
     def paper_configuration(self, q: np.ndarray) -> np.ndarray:
         """Paper coordinates x = [qa; qd; p] from tree coordinates q."""
         q = _check_vector("q", q, self.nq)
         x = np.empty(self.n)
-        x[0:2] = q[self._tree_of_qa]
-        x[2 : 2 + self.nd] = q[self._tree_of_qd]
+        x[0:2] = q[self.layout.tree_of_qa]
+        x[2 : 2 + self.nd] = q[self.layout.tree_of_qd]
         x[-2:] = self.point("P", q)
         return x
 
@@ -414,23 +418,24 @@ class Robot:
         forces : tuple of PointForce
             Constant external forces at points of the legs (or at P).
         """
-        xt = np.asarray(x, dtype=float)[self._x_of_t]
+        layout = self.layout
+        x_tree = np.asarray(x, dtype=float)[layout.x_of_tree]
         grad, hess, phi, jac = self.terms_tree_order(
-            xt, np.asarray(lam, dtype=float), payload, forces
+            x_tree, np.asarray(lam, dtype=float), payload, forces
         )
-        t = self._t_of_x
+        t = layout.tree_of_x
         return LagrangianTerms(
-            gradient=grad[t], hessian=hess[self._ix_t_of_x], phi=phi, jacobian=jac[:, t]
+            gradient=grad[t], hessian=hess[layout.ix_tree_of_x], phi=phi, jacobian=jac[:, t]
         )
 
     def terms_tree_order(
         self,
-        xt: np.ndarray,
+        x_tree: np.ndarray,
         lam: np.ndarray,
         payload: float = 0.0,
         forces: tuple[PointForce, ...] = (),
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`lagrangian_terms` in *tree order* ``xt = [leg coordinates; p]``.
+        """:meth:`lagrangian_terms` in *tree order* ``x_tree = [leg coordinates; p]``.
 
         Leg coordinates in Pinocchio's order (``q11, q12, q13, q21, q22, q23``), then
         ``p``, so that every block is a slice. Returns ``(gradient, hessian, phi,
@@ -440,55 +445,56 @@ class Robot:
         path :class:`rmin_pin.statics.kkt.PlanarKKT`.
         """
         model, data = self.model, self.data
-        m, n = self._m_legs, self.n
+        layout = self.layout
+        m, n = layout.n_leg_coordinates, self.n
         q = np.empty(self.nq)
-        q[:m] = xt[:m]
-        px, pz = float(xt[m]), float(xt[m + 1])
-        if self.underactuated:
-            r2 = px * px + pz * pz
-            r = math.sqrt(r2)
+        q[:m] = x_tree[:m]
+        px, pz = float(x_tree[m]), float(x_tree[m + 1])
+        if layout.has_preload_bar:
+            r = math.sqrt(px * px + pz * pz)
             q[m] = math.atan2(pz, px)
             q[m + 1] = r
         pin.forwardKinematics(model, data, q)
         oMi = data.oMi
-        l0, l1, l2, l3 = lam.tolist()
-        dtau, tau, LX, LZ, C, fpx, fpz = self._point_loads(q, oMi, l0, l1, l2, l3, forces)
+        lam1x, lam1z, lam2x, lam2z = lam.tolist()
+        dtau, tau, LX, LZ, C, fpx, fpz = self._point_loads(
+            q, oMi, lam1x, lam1z, lam2x, lam2z, forces
+        )
         grad = np.empty(n)
         grad[:m] = tau[:m]
-        grad[m] = -(l0 + l2) - fpx
-        grad[m + 1] = -(l1 + l3) - fpz + payload * GRAVITY
+        grad[m] = -(lam1x + lam2x) - fpx
+        grad[m + 1] = -(lam1z + lam2z) - fpz + payload * GRAVITY
         hess = np.zeros((n, n))
         hess[:m, :m] = dtau[:m, :m]
         phi = np.array([C[0][0] - px, C[0][2] - pz, C[1][0] - px, C[1][2] - pz])
         jac = self._jac_t_template.copy()
         jac[0::2, :m] = LX[:2, :m]
         jac[1::2, :m] = LZ[:2, :m]
-        if self.underactuated:
+        if layout.has_preload_bar:
             # preload spring (A7) on rho, then the polar map (q4, rho) -> (x, z)
             kt, l4, lf = self._spring_constants
-            g4 = tau[m]
-            gr = tau[m + 1] - kt * (l4 - r - lf)
-            h44, h4r = dtau[m, m], dtau[m, m + 1]
-            hr4, hrr = dtau[m + 1, m], dtau[m + 1, m + 1] + kt
-            a, b, cc, d = -pz / r2, px / r2, px / r, pz / r  # T = d(q4, rho)/d(x, z)
-            u11, u12 = h44 * a + h4r * cc, h44 * b + h4r * d
-            u21, u22 = hr4 * a + hrr * cc, hr4 * b + hrr * d
-            s1, s2 = g4 / (r2 * r2), gr / (r2 * r)
-            cross = s1 * (pz * pz - px * px) - s2 * px * pz
-            hess[m, m] = a * u11 + cc * u21 + s1 * 2 * px * pz + s2 * pz * pz
-            hess[m, m + 1] = a * u12 + cc * u22 + cross
-            hess[m + 1, m] = b * u11 + d * u21 + cross
-            hess[m + 1, m + 1] = b * u12 + d * u22 - s1 * 2 * px * pz + s2 * px * px
-            grad[m] += a * g4 + cc * gr
-            grad[m + 1] += b * g4 + d * gr
+            bar = polar_chain_rule(
+                px,
+                pz,
+                tau[m],
+                tau[m + 1] - kt * (l4 - r - lf),
+                dtau[m, m],
+                dtau[m, m + 1],
+                dtau[m + 1, m],
+                dtau[m + 1, m + 1] + kt,
+            )
+            hess[m, m], hess[m, m + 1], hess[m + 1, m], hess[m + 1, m + 1] = bar[2:]
+            grad[m] += bar.grad_x
+            grad[m + 1] += bar.grad_z
         return grad, hess, phi, jac
 
-    def _point_loads(self, q, oMi, l0, l1, l2, l3, forces):
+    def _point_loads(self, q, oMi, lam1x, lam1z, lam2x, lam2z, forces):
         """Closure forces at the tips and external forces at points of the legs."""
         model, data = self.model, self.data
-        jids = self._tip_joint
-        offs = self._tip_offset_t
-        ws = [(l0, l1), (l2, l3)]
+        layout = self.layout
+        jids = layout.tip_joints
+        offs = layout.tip_offsets
+        ws = [(lam1x, lam1z), (lam2x, lam2z)]
         fpx = fpz = 0.0
         if forces:
             jids, offs = list(jids), list(offs)
@@ -498,7 +504,7 @@ class Robot:
                     fpz += float(f.force[1])
                     continue
                 jid, off = self._resolve_point(f.point)
-                if jid in self._bar_joints:
+                if jid in layout.bar_joints:
                     raise ModelError(f"forces on the preload bar ({f.point}) are not supported")
                 jids.append(jid)
                 offs.append(tuple(off.tolist()))
@@ -536,7 +542,7 @@ class Robot:
         J = data.J  # world-frame joint Jacobians (filled by the call above)
         Ca = np.array(C)
         W = np.array(ws)
-        masks = self._tip_masks if len(jids) == 2 else self._support_masks[jids]
+        masks = layout.tip_masks if len(jids) == 2 else layout.support_masks[list(jids)]
         Wy = J[4] * masks  # angular velocity (y) of each loaded body, (k, nv)
         LX = J[0] * masks + Wy * Ca[:, 2:3]  # linear Jacobian of c: v_O + omega x c
         LZ = J[2] * masks - Wy * Ca[:, 0:1]

@@ -1,0 +1,236 @@
+"""The working mode of Fig. 2(a): inequalities (11)-(16), canonical angles and the
+straight-leg configuration.
+
+Inequalities (minus signs restored, ``READING.md``): (11) on q11, (12) on q21,
+(13) ``z < 0``, (14) on q13 and q23 (R-Min), (15) ``0 < theta_1 < pi``,
+(16) ``-pi < theta_2 < 0``, with ``theta_i`` the angle from ``O_i1 O_i2`` to ``O_i2 P``.
+The bounds are those of ``RobotParameters.working_mode``.
+
+The straight-leg configuration (:func:`fivebar_like_guess`) is the five-bar closed form
+with distal length ``l_i2 + l_i3`` and ``q_i3 = 0``: the exact solution for the
+five-bar and the start of Newton's method for R-Min.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from rmin_pin.core.geometry import TWO_PI, circle_intersections, wrap_angle, wrap_angle_from
+from rmin_pin.core.robot import Robot
+from rmin_pin.errors import NoEquilibriumError
+
+__all__ = [
+    "LegGeometry",
+    "WorkingModeBounds",
+    "canonical_angles",
+    "classify_working_mode",
+    "fivebar_like_guess",
+    "leg_geometry",
+    "working_mode_bounds",
+    "working_mode_violations",
+]
+
+
+class LegGeometry(NamedTuple):
+    """The lengths that fix the straight-leg configuration of each leg [m]."""
+
+    O11: tuple[float, float]  #: motor axis of leg 1, (x, z)
+    O21: tuple[float, float]  #: motor axis of leg 2, (x, z)
+    l11: float  #: proximal length of leg 1
+    l21: float  #: proximal length of leg 2
+    reach1: float  #: distal length of leg 1, l12 (+ l13)
+    reach2: float  #: distal length of leg 2, l22 (+ l23)
+
+
+class WorkingModeBounds(NamedTuple):
+    """Bounds of inequalities (11)-(16) and the geometry ``theta_i`` needs, flat.
+
+    The open intervals ``(min, max)`` of each angle [rad]; ``z < z_max`` [m].
+    """
+
+    q11_min: float  #: (11)
+    q11_max: float
+    q21_min: float  #: (12)
+    q21_max: float
+    z_max: float  #: (13)
+    qi3_min: float  #: (14), R-Min only
+    qi3_max: float
+    theta1_min: float  #: (15)
+    theta1_max: float
+    theta2_min: float  #: (16)
+    theta2_max: float
+    legs: LegGeometry  #: motor axes and proximal lengths, for theta_i
+    has_distal_joint: bool  #: R-Min: (14) applies to q13, q23
+    n_angles: int  #: number of angles [qa; qd] at the head of x
+
+
+def leg_geometry(robot: Robot) -> LegGeometry:
+    """Motor axes O_i1, proximal lengths l_i1 and distal reach of the two legs."""
+    p = robot.params
+    b = p.base_half_width
+    prox = [p.legs[i][0].length for i in (0, 1)]
+    dist = [sum(link.length for link in p.legs[i][1:]) for i in (0, 1)]
+    return LegGeometry((-b, 0.0), (b, 0.0), prox[0], prox[1], dist[0], dist[1])
+
+
+def working_mode_bounds(robot: Robot) -> WorkingModeBounds:
+    """The :class:`WorkingModeBounds` of a robot, from its parameters."""
+    wm = robot.params.working_mode
+    return WorkingModeBounds(
+        *wm.q11,
+        *wm.q21,
+        wm.z_max,
+        *wm.qi3,
+        *wm.theta1,
+        *wm.theta2,
+        leg_geometry(robot),
+        robot.underactuated,
+        2 + robot.nd,
+    )
+
+
+def classify_working_mode(
+    bounds: WorkingModeBounds, x: list[float]
+) -> tuple[tuple[str, ...], list[float]]:
+    """Canonical angles (in place on a list of paper coordinates), then the
+    inequalities (11)-(16) they violate and ``[theta_1, theta_2]``.
+
+    The list form keeps the solvers' hot path free of small numpy arrays; the public
+    forms are :func:`canonical_angles` and :func:`working_mode_violations`.
+    """
+    (q11_min, q11_max, q21_min, q21_max, z_max, qi3_min, qi3_max, theta1_min, theta1_max,
+     theta2_min, theta2_max, legs, has_distal_joint, n_angles) = bounds  # fmt: skip
+    pi, two_pi = math.pi, TWO_PI
+    # the wraps are called only for angles out of their range (the hot path skips them)
+    q11, q21 = x[0], x[1]
+    if not q11_min <= q11 < q11_min + two_pi:
+        x[0] = q11 = wrap_angle_from(q11, q11_min)
+    if not q21_min <= q21 < q21_min + two_pi:
+        x[1] = q21 = wrap_angle_from(q21, q21_min)
+    for k in range(2, n_angles):
+        if not -pi <= x[k] < pi:
+            x[k] = wrap_angle(x[k])
+    px, pz = x[-2], x[-1]
+    (o1x, o1z), (o2x, o2z), l11, l21, _, _ = legs
+    t1 = math.atan2(pz - o1z - l11 * math.sin(q11), px - o1x - l11 * math.cos(q11)) - q11
+    t2 = math.atan2(pz - o2z - l21 * math.sin(q21), px - o2x - l21 * math.cos(q21)) - q21
+    if not -pi <= t1 < pi:
+        t1 = wrap_angle(t1)
+    if not -pi <= t2 < pi:
+        t2 = wrap_angle(t2)
+    out = []
+    if not q11_min < q11 < q11_max:
+        out.append("q11")
+    if not q21_min < q21 < q21_max:
+        out.append("q21")
+    if not pz < z_max:
+        out.append("z")
+    if has_distal_joint:
+        if not qi3_min < x[3] < qi3_max:
+            out.append("q13")
+        if not qi3_min < x[5] < qi3_max:
+            out.append("q23")
+    if not theta1_min < t1 < theta1_max:
+        out.append("theta1")
+    if not theta2_min < t2 < theta2_max:
+        out.append("theta2")
+    return tuple(out), [t1, t2]
+
+
+def canonical_angles(robot: Robot, x: np.ndarray) -> np.ndarray:
+    """Paper coordinates with angles in their canonical ranges (a copy).
+
+    Motor angles are taken in ``[lo, lo + 2 pi)`` with ``lo`` the lower bound of
+    inequalities (11)-(12) (so that, e.g., q11 = -3.47 rad stays inside (11) instead of
+    becoming +2.82 rad), passive angles in ``[-pi, pi)``.
+    """
+    xl = np.asarray(x, dtype=float).tolist()
+    classify_working_mode(working_mode_bounds(robot), xl)
+    return np.array(xl)
+
+
+def working_mode_violations(robot: Robot, x: np.ndarray) -> tuple[tuple[str, ...], np.ndarray]:
+    """Inequalities (11)-(16) violated by paper coordinates x, and theta_1, theta_2.
+
+    Returns
+    -------
+    violations : tuple of str
+        Labels among ``"q11"`` (11), ``"q21"`` (12), ``"z"`` (13), ``"q13"``,
+        ``"q23"`` (14), ``"theta1"`` (15), ``"theta2"`` (16).
+    theta : numpy.ndarray
+        [theta_1, theta_2] [rad].
+    """
+    xl = np.asarray(x, dtype=float).tolist()
+    out, theta = classify_working_mode(working_mode_bounds(robot), xl)
+    return out, np.array(theta)
+
+
+# ------------------------------------------------------ straight-leg configuration
+def _x_from_fivebar(robot: Robot, legs: LegGeometry, qa, pxz) -> np.ndarray:
+    """Paper coordinates of the straight legs through elbows at ``qa`` and P at ``pxz``."""
+    x = np.zeros(robot.n)
+    x[0:2] = qa
+    qd = []
+    for o, l1, q1 in ((legs.O11, legs.l11, qa[0]), (legs.O21, legs.l21, qa[1])):
+        e = (o[0] + l1 * math.cos(q1), o[1] + l1 * math.sin(q1))
+        q2 = wrap_angle(math.atan2(pxz[1] - e[1], pxz[0] - e[0]) - q1)
+        qd += [q2, 0.0] if robot.underactuated else [q2]
+    x[2 : 2 + robot.nd] = qd
+    x[-2:] = pxz
+    return x
+
+
+def fivebar_like_guess(
+    robot: Robot, qa=None, p=None, legs: LegGeometry | None = None
+) -> np.ndarray:
+    """Paper coordinates of the working mode of Fig. 2(a) with straight distal legs.
+
+    Given ``qa`` (forward) or ``p`` (inverse), the five-bar closed-form solution
+    with distal length l_i2 + l_i3 and q_i3 = 0: elbows out (theta_1 > 0 > theta_2)
+    and P below the elbows. ``legs`` is the robot's :func:`leg_geometry` (computed
+    when not given). Raises :class:`NoEquilibriumError` if unreachable.
+    """
+    if legs is None:
+        legs = leg_geometry(robot)
+    o1, o2 = legs.O11, legs.O21
+    prox, dist = (legs.l11, legs.l21), (legs.reach1, legs.reach2)
+    if qa is not None:
+        e1 = (o1[0] + prox[0] * math.cos(qa[0]), o1[1] + prox[0] * math.sin(qa[0]))
+        e2 = (o2[0] + prox[1] * math.cos(qa[1]), o2[1] + prox[1] * math.sin(qa[1]))
+        sols = circle_intersections(e1, dist[0], e2, dist[1])
+        if sols is None:
+            raise NoEquilibriumError(
+                f"{robot.name}: no closure for qa = {np.asarray(qa).tolist()} rad: "
+                f"the elbows are {math.dist(e1, e2):.4f} m apart, the distal legs reach "
+                f"{dist[0] + dist[1]:.4f} m"
+            )
+
+        def score(s):
+            c1 = math.cos(qa[0]) * (s[1] - e1[1]) - math.sin(qa[0]) * (s[0] - e1[0])
+            c2 = math.cos(qa[1]) * (s[1] - e2[1]) - math.sin(qa[1]) * (s[0] - e2[0])
+            return (c1 > 0) + (c2 < 0), -s[1]
+
+        pxz = max(sols, key=score)
+        return _x_from_fivebar(robot, legs, np.asarray(qa, float), pxz)
+    if p is None:
+        raise ValueError("fivebar_like_guess needs qa (forward) or p (inverse)")
+    qa_out = []
+    for i, (o, l1, l2) in enumerate(((o1, prox[0], dist[0]), (o2, prox[1], dist[1]))):
+        sols = circle_intersections(o, l1, (p[0], p[1]), l2)
+        if sols is None:
+            raise NoEquilibriumError(
+                f"{robot.name}: p = {np.asarray(p).tolist()} m is out of reach of leg {i + 1} "
+                f"(|O{i + 1}1 P| = {math.dist(o, p):.4f} m, leg reach {l1 + l2:.4f} m)"
+            )
+
+        # elbow out: theta_1 > 0 (P to the left of u11), theta_2 < 0
+        def cross(e, o=o):
+            ux, uz = e[0] - o[0], e[1] - o[1]
+            return ux * (p[1] - e[1]) - uz * (p[0] - e[0])
+
+        e = max(sols, key=cross) if i == 0 else min(sols, key=cross)
+        qa_out.append(math.atan2(e[1] - o[1], e[0] - o[0]))
+    return _x_from_fivebar(robot, legs, np.array(qa_out), np.asarray(p, float))
