@@ -318,3 +318,22 @@ def test_motor_angles_below_minus_pi_stay_in_the_working_mode(fivebar):
     assert -4 * math.pi / 3 < eq.qa[0] < -math.pi
     mirrored = inverse_geometrico_static(fivebar, [0.3, -0.3])
     np.testing.assert_allclose(mirrored.qa, [-math.pi - eq.qa[1], -math.pi - eq.qa[0]], atol=1e-9)
+
+
+def test_statics_layer_api_is_sorted_and_old_import_paths_still_work():
+    """``rmin_pin.statics.__all__`` is sorted and complete; the names that lived in
+    ``statics.equilibrium`` before the split are still importable from there and are
+    the same objects as in their new modules."""
+    import rmin_pin.statics as statics
+    from rmin_pin.core import working_mode
+    from rmin_pin.statics import equilibrium, newton, stability
+
+    assert statics.__all__ == sorted(statics.__all__)
+    assert all(hasattr(statics, name) for name in statics.__all__)
+    for name in ("fivebar_like_guess", "working_mode_violations", "canonical_angles"):
+        assert getattr(equilibrium, name) is getattr(working_mode, name)
+    for name in ("kernel_basis", "reduced_hessian_eigenvalues"):
+        assert getattr(equilibrium, name) is getattr(stability, name)
+    assert equilibrium.solve_kkt is newton.solve_kkt
+    for name in ("Equilibrium", "forward_geometrico_static", "inverse_geometrico_static"):
+        assert getattr(statics, name) is getattr(equilibrium, name)

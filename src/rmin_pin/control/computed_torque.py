@@ -51,6 +51,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 
 from rmin_pin.control.trajectory import MotorReference
+from rmin_pin.core.geometry import wrap_angle
 from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.plant import Backend, DynamicsAdapter, dynamics_adapter
 from rmin_pin.errors import ClosureError, SingularityError
@@ -210,13 +211,9 @@ class EncoderStateEstimator:
         det = a11 * a22 - a12 * a21
         w1 = (rhs_x * a22 - a12 * rhs_z) / det
         w2 = (a11 * rhs_z - a21 * rhs_x) / det
-        q12 = _wrap(phi1 - q11)
-        q22 = _wrap(phi2 - q21)
+        q12 = wrap_angle(phi1 - q11)
+        q22 = wrap_angle(phi2 - q21)
         return np.array([q11, q21, q12, q22]), np.array([dq11, dq21, w1 - dq11, w2 - dq21])
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)

@@ -37,10 +37,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from rmin_pin.control.computed_torque import ComputedTorqueGains
+from rmin_pin.core.coordinates import generalized_coordinates as qg_of
+from rmin_pin.core.coordinates import paper_coordinate_names, tree_of_paper_jacobian
 from rmin_pin.core.robot import PointForce, Robot
 from rmin_pin.dynamics.reduced import reduced_dynamics
 from rmin_pin.errors import ConvergenceError, SingularityError
-from rmin_pin.statics.equilibrium import Equilibrium, kernel_basis
+from rmin_pin.statics.equilibrium import Equilibrium, fivebar_like_guess, kernel_basis
+from rmin_pin.statics.kinematostatics import check_equilibrium
 
 __all__ = [
     "XI",
@@ -74,9 +77,7 @@ def proportional_gain(xi: float = XI, omega: float = OMEGA) -> float:
 def generalized_coordinates(robot: Robot, eq: Equilibrium) -> np.ndarray:
     """qg of Eqs. (17)-(19) at an equilibrium: ``[q11, q21, q12, q22]`` (R-Min) or
     ``[q11, q21]`` (five-bar) [rad]."""
-    if robot.underactuated:
-        return np.array([eq.qa[0], eq.qa[1], eq.qd[0], eq.qd[2]])
-    return eq.qa.copy()
+    return qg_of(robot, eq.qa, eq.qd)
 
 
 def _reduced_mass_matrix(robot: Robot, qg: np.ndarray) -> np.ndarray:
@@ -113,10 +114,8 @@ def controller_stiffness(
     if state == "equilibrium":
         qg = generalized_coordinates(robot, eq)
     elif state == "estimated":
-        from rmin_pin.statics.equilibrium import fivebar_like_guess
-
         x = fivebar_like_guess(robot, qa=eq.qa)
-        qg = np.array([x[0], x[1], x[2], x[4]]) if robot.underactuated else x[0:2]
+        qg = qg_of(robot, x[0:2], x[2 : 2 + robot.nd])
     else:
         raise ValueError(f"state must be 'equilibrium' or 'estimated', got {state!r}")
     M = _reduced_mass_matrix(robot, qg)
@@ -136,35 +135,10 @@ def qt_order(robot: Robot) -> np.ndarray:
     return np.array([*range(2, n), 0, 1])
 
 
-def _x_names(robot: Robot) -> list[str]:
-    k = robot.n_per_leg
-    qd = [f"q{i}{j}" for i in (1, 2) for j in range(2, k + 1)]
-    return ["q11", "q21", *qd, "x", "z"]
-
-
 def qt_names(robot: Robot) -> tuple[str, ...]:
     """Names of qt = [qd; p; qa], e.g. (q12, q13, q22, q23, x, z, q11, q21)."""
-    names = _x_names(robot)
+    names = paper_coordinate_names(robot)
     return tuple(names[i] for i in qt_order(robot))
-
-
-def _tree_of_paper(robot: Robot, x: np.ndarray) -> np.ndarray:
-    """d q_tree / d x (nq x n): tree velocities from paper-coordinate velocities."""
-    xn = _x_names(robot)
-    T = np.zeros((robot.nq, robot.n))
-    px, pz = x[-2], x[-1]
-    r2 = px * px + pz * pz
-    for i, name in enumerate(robot.coordinate_names):
-        if name in xn:
-            T[i, xn.index(name)] = 1.0
-        elif name == "q4":  # q4 = atan2(z, x) (Appendix A)
-            T[i, -2:] = (-pz / r2, px / r2)
-        elif name == "rho":  # rho = |p|
-            r = math.sqrt(r2)
-            T[i, -2:] = (px / r, pz / r)
-        else:  # pragma: no cover - guarded by the URDF sidecar
-            raise ValueError(f"tree coordinate {name!r} has no paper counterpart")
-    return T
 
 
 def paper_jacobian(robot: Robot, point: str, x: np.ndarray) -> np.ndarray:
@@ -184,7 +158,7 @@ def paper_jacobian(robot: Robot, point: str, x: np.ndarray) -> np.ndarray:
         J[:, -2:] = np.eye(2)
         return J
     q = robot.tree_configuration(x)
-    return robot.point_jacobian(point, q) @ _tree_of_paper(robot, x)
+    return robot.point_jacobian(point, q) @ tree_of_paper_jacobian(robot, x)
 
 
 def contact_jacobian(robot: Robot, eq: Equilibrium, point: str) -> np.ndarray:
@@ -248,17 +222,6 @@ class Softness:
     stable: bool
 
 
-def _check_equilibrium(robot: Robot, eq: Equilibrium) -> None:
-    if not isinstance(eq, Equilibrium):
-        raise ValueError(f"expected an Equilibrium, got {type(eq).__name__}")
-    if eq.robot != robot.name:
-        raise ValueError(f"equilibrium of {eq.robot!r} given for robot {robot.name!r}")
-    if eq.hessian is None or eq.constraint_jacobian is None:
-        raise ValueError(
-            "the equilibrium carries no Hessian (solve it with rmin_pin.statics.equilibrium)"
-        )
-
-
 def softness(robot: Robot, eq: Equilibrium, Kp: np.ndarray | None = None) -> Softness:
     """Softness matrix S = Z (Z^T H Z)^-1 Z^T of Eq. (C5) at an equilibrium.
 
@@ -274,7 +237,7 @@ def softness(robot: Robot, eq: Equilibrium, Kp: np.ndarray | None = None) -> Sof
     SingularityError
         If Z^T H Z is singular (the robot held by its controller is at a singularity).
     """
-    _check_equilibrium(robot, eq)
+    check_equilibrium(robot, eq)
     Kp = controller_stiffness(robot, eq) if Kp is None else np.asarray(Kp, dtype=float)
     if Kp.shape != (2, 2) or not np.all(np.isfinite(Kp)):
         raise ValueError(f"Kp must be a finite 2 x 2 matrix, got {Kp!r}")
@@ -465,7 +428,7 @@ def deflected_equilibrium(
     ConvergenceError
         If Newton does not converge.
     """
-    _check_equilibrium(robot, eq)
+    check_equilibrium(robot, eq)
     Kp = controller_stiffness(robot, eq) if Kp is None else np.asarray(Kp, dtype=float)
     forces = tuple(eq.forces) + tuple(forces)
     n = robot.n

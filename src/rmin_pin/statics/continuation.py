@@ -10,15 +10,15 @@ does not reach are handled) are documented in :mod:`rmin_pin.statics.workspace`.
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
 
+from rmin_pin.core.geometry import TWO_PI, wrap_angle, wrap_angle_from
 from rmin_pin.core.robot import Robot
 from rmin_pin.errors import ConvergenceError, NoEquilibriumError
 from rmin_pin.statics.equilibrium import Equilibrium, fivebar_like_guess, inverse_geometrico_static
@@ -29,6 +29,7 @@ __all__ = [
     "VIOLATION_LABELS",
     "JUMP_TOL",
     "SCREEN_MARGIN",
+    "CELL_FIELDS",
     "GridResult",
     "mirror_code",
     "solve_grid",
@@ -110,9 +111,36 @@ def _rank(code: int) -> int:
     return 4
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class GridResult:
-    """Per-cell arrays filled by :func:`solve_grid` (indexed ``[iz, ix]``)."""
+    """Per-cell arrays of a grid of end-effector positions (indexed ``[iz, ix]``).
+
+    What :func:`solve_grid` fills for one block of cells; a
+    :class:`~rmin_pin.statics.workspace.WorkspaceMap` is a :class:`GridResult` of the
+    whole grid with the grid itself (``x``, ``z``, resolution) and the torque limit.
+    NaN marks a cell without an equilibrium.
+
+    Attributes
+    ----------
+    code : numpy.ndarray of int8
+        :class:`Exclusion` code of each cell.
+    violations : numpy.ndarray of uint8
+        Bit mask of the violated inequalities (see :data:`VIOLATION_LABELS`).
+    qa, qd, lam, motor_torques : numpy.ndarray
+        Equilibrium of each solved cell, shapes (nz, nx, 2), (nz, nx, nd), (nz, nx, 4),
+        (nz, nx, 2) [rad, rad, N, N m].
+    icn_pd, icn_ad : numpy.ndarray
+        Inverse condition numbers of G_PD and G_AD (plain SI matrices).
+    det_pd, det_ad : numpy.ndarray
+        Signed determinants of G_PD and G_AD.
+    min_reduced_eigenvalue : numpy.ndarray
+        Smallest eigenvalue of Z^T H Z (NaN for the five-bar) [N m].
+    method : numpy.ndarray of int8
+        How the kept outcome was obtained: 0 not solved, 1 continuation, 2 cold solve,
+        3 screened (cold fill, no solve).
+    solves : int
+        Number of geometrico-static solves.
+    """
 
     code: np.ndarray
     violations: np.ndarray
@@ -125,28 +153,34 @@ class GridResult:
     det_pd: np.ndarray
     det_ad: np.ndarray
     min_reduced_eigenvalue: np.ndarray
-    method: np.ndarray  #: 0 not solved, 1 continuation, 2 cold solve, 3 screened
+    method: np.ndarray
     solves: int = 0
 
-    @classmethod
-    def empty(cls, nz: int, nx: int, nd: int) -> GridResult:
-        def nan(*shape):
-            return np.full((nz, nx, *shape), np.nan)
 
-        return cls(
-            code=np.full((nz, nx), _UNREACHED, np.int8),
-            violations=np.zeros((nz, nx), np.uint8),
-            qa=nan(2),
-            qd=nan(nd),
-            lam=nan(4),
-            motor_torques=nan(2),
-            icn_pd=nan(),
-            icn_ad=nan(),
-            det_pd=nan(),
-            det_ad=nan(),
-            min_reduced_eigenvalue=nan(),
-            method=np.zeros((nz, nx), np.int8),
-        )
+#: Names of the per-cell arrays of a :class:`GridResult` (all its fields but ``solves``).
+CELL_FIELDS = tuple(f for f in GridResult.__dataclass_fields__ if f != "solves")
+
+
+def _empty_cells(nz: int, nx: int, nd: int) -> GridResult:
+    """A :class:`GridResult` of ``nz x nx`` unreached cells (``nd`` passive angles)."""
+
+    def nan(*shape):
+        return np.full((nz, nx, *shape), np.nan)
+
+    return GridResult(
+        code=np.full((nz, nx), _UNREACHED, np.int8),
+        violations=np.zeros((nz, nx), np.uint8),
+        qa=nan(2),
+        qd=nan(nd),
+        lam=nan(4),
+        motor_torques=nan(2),
+        icn_pd=nan(),
+        icn_ad=nan(),
+        det_pd=nan(),
+        det_ad=nan(),
+        min_reduced_eigenvalue=nan(),
+        method=np.zeros((nz, nx), np.int8),
+    )
 
 
 class _Outcome(NamedTuple):
@@ -157,8 +191,8 @@ class _Outcome(NamedTuple):
 
 
 def _angle_jump(a: np.ndarray, b: np.ndarray) -> float:
-    two_pi, pi = 2 * math.pi, math.pi
-    return max(abs((u - v + pi) % two_pi - pi) for u, v in zip(a.tolist(), b.tolist(), strict=True))
+    """Largest change of an angle between two configurations, modulo 2 pi [rad]."""
+    return max(abs(wrap_angle(u - v)) for u, v in zip(a.tolist(), b.tolist(), strict=True))
 
 
 class _Grid:
@@ -169,8 +203,9 @@ class _Grid:
         self.x, self.z = x, z
         self.reach = reach
         self.tick = tick
-        self.out = GridResult.empty(z.size, x.size, robot.nd)
+        self.out = _empty_cells(z.size, x.size, robot.nd)
         self.out.code[~reach] = _REACH
+        self.solves = 0
         self.pending = 0
         self.n_angles = 2 + robot.nd
 
@@ -183,7 +218,7 @@ class _Grid:
         """Solve one cell, cold (``seed`` None) or continued from an inside neighbour."""
         robot = self.robot
         p = (float(self.x[cell[1]]), float(self.z[cell[0]]))
-        self.out.solves += 1
+        self.solves += 1
         guess = None if seed is None else seed.eq
         try:
             eq = inverse_geometrico_static(robot, p, guess=guess, check_working_mode=False)
@@ -278,8 +313,8 @@ class _Grid:
         wm = self.robot.params.working_mode
         labels = []
         for label, value, (lo, hi) in (("q11", x[0], wm.q11), ("q21", x[1], wm.q21)):
-            a = lo + (float(value) - lo) % (2 * math.pi)  # in [lo, lo + 2 pi)
-            if hi + SCREEN_MARGIN <= a <= lo + 2 * math.pi - SCREEN_MARGIN:
+            a = wrap_angle_from(float(value), lo)  # in [lo, lo + 2 pi)
+            if hi + SCREEN_MARGIN <= a <= lo + TWO_PI - SCREEN_MARGIN:
                 labels.append(label)
         if not labels:
             return False
@@ -348,4 +383,4 @@ def solve_grid(
                 if code[cell] == _UNREACHED and not (screen and grid.screen(cell)):
                     grid.cold(cell)
     grid.flush()
-    return grid.out
+    return replace(grid.out, solves=grid.solves)

@@ -33,7 +33,7 @@ from rmin_pin.core.working_mode import (
     working_mode_violations,
 )
 from rmin_pin.errors import NoEquilibriumError
-from rmin_pin.statics.newton import MAX_ITER, TOL, NewtonSolution, newton, solve_kkt
+from rmin_pin.statics.newton import MAX_ITER, TOL, NewtonSolution, newton_kkt, solve_kkt
 from rmin_pin.statics.solver import NewtonBlocks, StaticsSolver, statics_solver
 from rmin_pin.statics.stability import is_stable, kernel_basis, reduced_hessian_eigenvalues
 
@@ -261,7 +261,7 @@ def predict(eq: Equilibrium, robot: Robot, fixed: str, value: np.ndarray):
 def _start(robot: Robot, solver: StaticsSolver, guess, fixed: str, value: np.ndarray):
     """Initial ``[x_tree; lam]`` of Newton: working-mode guess, raw x, or a predictor.
 
-    ``lam = nan`` asks :func:`rmin_pin.statics.newton.newton` for the least-squares
+    ``lam = nan`` asks :func:`rmin_pin.statics.newton.newton_kkt` for the least-squares
     multipliers.
     """
     exact = solver.structure.straight_legs_exact
@@ -313,7 +313,7 @@ def _solve(robot, fixed, value, guess, payload, forces, check_working_mode, tol,
     solver = statics_solver(robot)
     z = _start(robot, solver, guess, fixed, value)
     blocks = solver.forward if fixed == "qa" else solver.inverse
-    sol = newton(robot, solver.kkt(robot, forces), blocks, z, payload, tol, max_iter)
+    sol = newton_kkt(robot, solver.kkt(robot, forces), blocks, z, payload, tol, max_iter)
     eq = _equilibrium(robot, solver, sol, payload, forces)
     if check_working_mode and eq.violations:
         unit = "rad" if fixed == "qa" else "m"

@@ -72,6 +72,7 @@ __all__ = [
     "forward_kinemato_static",
     "inverse_kinemato_static",
     "singularity_type",
+    "check_equilibrium",
     "paper_point_jacobian",
     "point_velocity",
     "contact_velocity",
@@ -260,11 +261,22 @@ def _index_sets(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     return np.array([n - 2, n - 1] + qd), np.array([0, 1] + qd)
 
 
-def _check_equilibrium(robot: Robot, eq: Equilibrium) -> None:
+def check_equilibrium(robot: Robot, eq: Equilibrium) -> None:
+    """Check that ``eq`` is an :class:`Equilibrium` of ``robot`` carrying its derivatives.
+
+    The models built on an equilibrium (kinemato-statics, Eq. 8; stiffness, Appendix C)
+    need its Hessian and constraint Jacobian, which the geometrico-static solvers store.
+
+    Raises
+    ------
+    ValueError
+        If ``eq`` is not an equilibrium, is one of another robot, or lacks the
+        Hessian / constraint Jacobian.
+    """
     if not isinstance(eq, Equilibrium):
         raise ValueError(f"expected an Equilibrium, got {type(eq).__name__}")
     if eq.robot != robot.name:
-        raise ValueError(f"the equilibrium is of {eq.robot!r}, not of {robot.name!r}")
+        raise ValueError(f"an equilibrium of {eq.robot!r} given for robot {robot.name!r}")
     if eq.hessian is None or eq.constraint_jacobian is None:
         raise ValueError(
             "the equilibrium carries no Hessian / constraint Jacobian; solve it with "
@@ -299,7 +311,7 @@ def kinemato_static(
     ValueError
         If ``eq`` is not an equilibrium of ``robot`` or ``scaling`` is unknown.
     """
-    _check_equilibrium(robot, eq)
+    check_equilibrium(robot, eq)
     if scaling not in _SCALINGS:
         raise ValueError(f"scaling must be one of {_SCALINGS}, got {scaling!r}")
     if not (math.isfinite(tol) and 0.0 <= tol < 1.0):
@@ -373,17 +385,6 @@ def singularity_type(
 
 
 # ----------------------------------------------------------- velocity of points
-def _paper_indices(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """Tree indices of the leg joints and their slots in the paper coordinates."""
-    names = list(robot.coordinate_names)
-    k = robot.n_per_leg
-    paper = (
-        ["q11", "q21"] + [f"q1{j}" for j in range(2, k + 1)] + [f"q2{j}" for j in range(2, k + 1)]
-    )
-    tree = np.array([names.index(c) for c in paper])
-    return tree, np.arange(len(paper))
-
-
 def paper_point_jacobian(robot: Robot, name: str, x) -> np.ndarray:
     """Jacobian d(point)/dx (2 x n) of a named point in paper coordinates x = [qa; qd; p].
 
@@ -399,12 +400,12 @@ def paper_point_jacobian(robot: Robot, name: str, x) -> np.ndarray:
     x = _check_vector("x", x, robot.n)
     q = robot.tree_configuration(x)
     Jq = robot.point_jacobian(name, q)  # 2 x nq
-    tree, slots = _paper_indices(robot)
+    layout = robot.layout
+    angles = 2 + layout.nd  # [qa; qd]: the leg joints, in paper order
     Jx = np.zeros((2, robot.n))
-    Jx[:, slots] = Jq[:, tree]
-    if robot.underactuated:
-        names = list(robot.coordinate_names)
-        i4, ir = names.index("q4"), names.index("rho")
+    Jx[:, :angles] = Jq[:, np.concatenate([layout.tree_of_qa, layout.tree_of_qd])]
+    if layout.has_preload_bar:
+        i4, ir = layout.bar_index
         px, pz = x[-2], x[-1]
         r2 = px * px + pz * pz
         r = math.sqrt(r2)

@@ -21,14 +21,14 @@ from rmin_pin.errors import ConvergenceError, NoEquilibriumError
 from rmin_pin.statics.kkt import GeneralKKT, PlanarKKT
 from rmin_pin.statics.solver import NewtonBlocks, statics_solver
 
-__all__ = ["MAX_ITER", "TOL", "NewtonSolution", "newton", "solve_kkt"]
+__all__ = ["MAX_ITER", "TOL", "NewtonSolution", "newton_kkt", "solve_kkt"]
 
 TOL = 1e-10  #: residual tolerance of the KKT system [h; phi] (N m, N, m)
 MAX_ITER = 50  #: Newton iterations at most
 
 
 class NewtonSolution(NamedTuple):
-    """Raw result of :func:`newton`, in tree order."""
+    """Raw result of :func:`newton_kkt`, in tree order."""
 
     variables: np.ndarray  #: [x_tree; lam]
     kkt_matrix: np.ndarray  #: [[H, J^T], [J, 0]] at the solution
@@ -38,7 +38,7 @@ class NewtonSolution(NamedTuple):
     eigenvalues: tuple[float, ...] | None  #: closed-form eigenvalues of Z^T H Z, if any
 
 
-def newton(
+def newton_kkt(
     robot: Robot,
     system: PlanarKKT | GeneralKKT,
     blocks: NewtonBlocks,
@@ -123,7 +123,7 @@ def solve_kkt(
 ) -> tuple[np.ndarray, np.ndarray, LagrangianTerms, int, float]:
     """Newton's method on the KKT system (4) with ``qa`` or ``p`` fixed.
 
-    The iteration runs in the model's tree order (:func:`newton`); inputs and outputs
+    The iteration runs in the model's tree order (:func:`newton_kkt`); inputs and outputs
     are in paper coordinates.
 
     Parameters
@@ -156,7 +156,7 @@ def solve_kkt(
     z[:n] = np.asarray(x0, dtype=float)[layout.x_of_tree]
     if lam0 is not None:
         z[n:] = lam0
-    sol = newton(robot, solver.kkt(robot, forces), blocks, z, payload, tol, max_iter)
+    sol = newton_kkt(robot, solver.kkt(robot, forces), blocks, z, payload, tol, max_iter)
     t = layout.tree_of_x
     terms = LagrangianTerms(
         gradient=sol.residual[:n][t],

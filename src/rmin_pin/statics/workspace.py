@@ -89,6 +89,7 @@ import numpy as np
 from rmin_pin.core.robot import Robot
 from rmin_pin.errors import WorkspaceError
 from rmin_pin.statics.continuation import (
+    CELL_FIELDS,
     JUMP_TOL,
     VIOLATION_BIT,
     VIOLATION_LABELS,
@@ -113,12 +114,15 @@ __all__ = [
 DEFAULT_SEED_POINT = (0.0, -0.48)
 
 
-@dataclass(frozen=True, eq=False)
-class WorkspaceMap:
+@dataclass(frozen=True, eq=False, kw_only=True)
+class WorkspaceMap(GridResult):
     """A workspace on a grid of end-effector positions (Sec. 3.2).
 
-    Arrays are indexed ``[iz, ix]`` (rows: z, columns: x); NaN marks a cell without
-    an equilibrium.
+    The per-cell arrays of :class:`~rmin_pin.statics.continuation.GridResult` (``code``,
+    ``violations``, ``qa``, ``qd``, ``lam``, ``motor_torques``, ``icn_pd``, ``icn_ad``,
+    ``det_pd``, ``det_ad``, ``min_reduced_eigenvalue``, ``method``, and ``solves``)
+    over the whole grid, indexed ``[iz, ix]`` (rows: z, columns: x); NaN marks a cell
+    without an equilibrium. The fields below are keyword-only.
 
     Attributes
     ----------
@@ -130,26 +134,8 @@ class WorkspaceMap:
         Cell side h [m].
     torque_limit : float or None
         Motor torque limit applied [N m] (None: unlimited).
-    code : numpy.ndarray of int8
-        :class:`Exclusion` code of each cell.
-    violations : numpy.ndarray of uint8
-        Bit mask of the violated inequalities (see :data:`VIOLATION_LABELS`).
-    qa, qd, lam, motor_torques : numpy.ndarray
-        Equilibrium of each solved cell, shapes (nz, nx, 2), (nz, nx, nd), (nz, nx, 4),
-        (nz, nx, 2) [rad, rad, N, N m].
-    icn_pd, icn_ad : numpy.ndarray
-        Inverse condition numbers of G_PD and G_AD (plain SI matrices).
-    det_pd, det_ad : numpy.ndarray
-        Signed determinants of G_PD and G_AD.
-    min_reduced_eigenvalue : numpy.ndarray
-        Smallest eigenvalue of Z^T H Z (NaN for the five-bar) [N m].
-    method : numpy.ndarray of int8
-        How the kept outcome was obtained: 0 not solved, 1 continuation, 2 cold solve,
-        3 screened (cold fill, no solve).
     seconds : float
         Wall time of the computation [s].
-    solves : int
-        Number of geometrico-static solves.
     """
 
     robot: str
@@ -157,20 +143,7 @@ class WorkspaceMap:
     z: np.ndarray
     resolution: float
     torque_limit: float | None
-    code: np.ndarray
-    violations: np.ndarray
-    qa: np.ndarray
-    qd: np.ndarray
-    lam: np.ndarray
-    motor_torques: np.ndarray
-    icn_pd: np.ndarray
-    icn_ad: np.ndarray
-    det_pd: np.ndarray
-    det_ad: np.ndarray
-    min_reduced_eigenvalue: np.ndarray
-    method: np.ndarray
     seconds: float = 0.0
-    solves: int = 0
 
     @property
     def inside(self) -> np.ndarray:
@@ -274,22 +247,6 @@ class WorkspaceMap:
             kw[n] = float(kw[n])
         kw["solves"] = int(kw["solves"])
         return cls(**kw)
-
-
-_CELL_FIELDS = (
-    "code",
-    "violations",
-    "qa",
-    "qd",
-    "lam",
-    "motor_torques",
-    "icn_pd",
-    "icn_ad",
-    "det_pd",
-    "det_ad",
-    "min_reduced_eigenvalue",
-    "method",
-)
 
 
 # ------------------------------------------------------------------ grid
@@ -413,7 +370,7 @@ def compute_workspace(
         for h, s in zip(halves, seeds, strict=True)
     ]
     parts = _run(jobs, processes, progress, int(np.count_nonzero(reach)), robot.name)
-    arrays = {f: np.concatenate([getattr(b, f) for b in parts], axis=1) for f in _CELL_FIELDS}
+    arrays = {f: np.concatenate([getattr(b, f) for b in parts], axis=1) for f in CELL_FIELDS}
     wmap = WorkspaceMap(
         robot=robot.name,
         x=x,

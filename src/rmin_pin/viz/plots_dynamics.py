@@ -15,12 +15,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from rmin_pin.core.coordinates import (  # noqa: E402
+    FIVEBAR_GENERALIZED_COORDINATES,
+    RMIN_GENERALIZED_COORDINATES,
+)
 from rmin_pin.dynamics.simulate import Trajectory  # noqa: E402
 
 __all__ = ["plot_free_motion"]
 
 _LABELS = {"rmin": "R-Min", "rmin_plus": "R-Min+", "fivebar": "five-bar"}
-_QG = {4: ("q11", "q21", "q12", "q22"), 2: ("q11", "q21")}
+_QG = {len(n): n for n in (RMIN_GENERALIZED_COORDINATES, FIVEBAR_GENERALIZED_COORDINATES)}
 
 
 def plot_free_motion(trajectories: Sequence[Trajectory], path: str | Path) -> Path:
