@@ -86,7 +86,9 @@ class Robot:
 
     Build it with :func:`load` (built-in robots) or :func:`load_files` (a URDF and
     its closure sidecar). A ``Robot`` owns a Pinocchio ``Model`` and its ``Data``:
-    it is cheap to create and not meant to be shared between threads.
+    it is cheap to create and not meant to be shared between threads. Its
+    ``layout`` (:class:`~rmin_pin.core.layout.TreeLayout`) maps the paper's coordinates
+    to the tree; the statics solvers keep their own per-robot state, not on the robot.
 
     Parameters
     ----------
