@@ -14,6 +14,7 @@ five-bar and the start of Newton's method for R-Min.
 from __future__ import annotations
 
 import math
+import weakref
 from typing import NamedTuple
 
 import numpy as np
@@ -76,10 +77,21 @@ def leg_geometry(robot: Robot) -> LegGeometry:
     return LegGeometry((-b, 0.0), (b, 0.0), prox[0], prox[1], dist[0], dist[1])
 
 
+_BOUNDS: weakref.WeakKeyDictionary[Robot, WorkingModeBounds] = weakref.WeakKeyDictionary()
+
+
 def working_mode_bounds(robot: Robot) -> WorkingModeBounds:
-    """The :class:`WorkingModeBounds` of a robot, from its parameters."""
+    """The :class:`WorkingModeBounds` of a robot, from its parameters.
+
+    Built once per robot and kept in this module's weak dictionary keyed by the robot
+    (nothing is stored on the robot; the entry goes with it).
+    """
+    try:
+        return _BOUNDS[robot]
+    except KeyError:
+        pass
     wm = robot.params.working_mode
-    return WorkingModeBounds(
+    bounds = _BOUNDS[robot] = WorkingModeBounds(
         *wm.q11,
         *wm.q21,
         wm.z_max,
@@ -90,6 +102,7 @@ def working_mode_bounds(robot: Robot) -> WorkingModeBounds:
         robot.underactuated,
         2 + robot.nd,
     )
+    return bounds
 
 
 def classify_working_mode(
@@ -190,11 +203,12 @@ def fivebar_like_guess(
 
     Given ``qa`` (forward) or ``p`` (inverse), the five-bar closed-form solution
     with distal length l_i2 + l_i3 and q_i3 = 0: elbows out (theta_1 > 0 > theta_2)
-    and P below the elbows. ``legs`` is the robot's :func:`leg_geometry` (computed
-    when not given). Raises :class:`NoEquilibriumError` if unreachable.
+    and P below the elbows. ``legs`` is the robot's :func:`leg_geometry` (by default
+    the one its :func:`working_mode_bounds` keep). Raises :class:`NoEquilibriumError`
+    if unreachable.
     """
     if legs is None:
-        legs = leg_geometry(robot)
+        legs = working_mode_bounds(robot).legs
     o1, o2 = legs.O11, legs.O21
     prox, dist = (legs.l11, legs.l21), (legs.reach1, legs.reach2)
     if qa is not None:

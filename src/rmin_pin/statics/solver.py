@@ -21,12 +21,7 @@ import numpy as np
 
 from rmin_pin.core.layout import TreeLayout
 from rmin_pin.core.robot import PointForce, Robot
-from rmin_pin.core.working_mode import (
-    LegGeometry,
-    WorkingModeBounds,
-    leg_geometry,
-    working_mode_bounds,
-)
+from rmin_pin.core.working_mode import LegGeometry, WorkingModeBounds, working_mode_bounds
 from rmin_pin.statics.kkt import GeneralKKT, PlanarKKT, flat_indices, planar_kkt
 from rmin_pin.statics.structure import Structure, structure_of
 
@@ -182,6 +177,7 @@ def statics_solver(robot: Robot) -> StaticsSolver:
         pass
     layout = robot.layout
     forward = newton_blocks(layout, "qa")
+    bounds = working_mode_bounds(robot)
     solver = StaticsSolver(
         robot_name=robot.name,
         layout=layout,
@@ -190,8 +186,8 @@ def statics_solver(robot: Robot) -> StaticsSolver:
         forward=forward,
         inverse=newton_blocks(layout, "p"),
         paper=_paper_blocks(layout, forward),
-        legs=leg_geometry(robot),
-        working_mode=working_mode_bounds(robot),
+        legs=bounds.legs,
+        working_mode=bounds,
     )
     _SOLVERS[robot] = solver
     return solver
