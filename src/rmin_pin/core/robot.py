@@ -475,16 +475,9 @@ class Robot:
         if layout.has_preload_bar:
             # preload spring (A7) on rho, then the polar map (q4, rho) -> (x, z)
             kt, l4, lf = self._spring_constants
-            bar = polar_chain_rule(
-                px,
-                pz,
-                tau[m],
-                tau[m + 1] - kt * (l4 - r - lf),
-                dtau[m, m],
-                dtau[m, m + 1],
-                dtau[m + 1, m],
-                dtau[m + 1, m + 1] + kt,
-            )
+            g_rho = tau[m + 1] - kt * (l4 - r - lf)
+            (h44, h4r), (hr4, hrr) = dtau[m : m + 2, m : m + 2].tolist()
+            bar = polar_chain_rule(px, pz, tau[m], g_rho, h44, h4r, hr4, hrr + kt)
             hess[m, m], hess[m, m + 1], hess[m + 1, m], hess[m + 1, m + 1] = bar[2:]
             grad[m] += bar.grad_x
             grad[m + 1] += bar.grad_z
