@@ -106,6 +106,13 @@ _INVALID = [
     ("working_mode.q11", [0.0, -1.0]),
     ("distal.split", 1.2),
     ("leg2.distal_1.mass", -1.0),
+    ("stop.angle_deg", -1.0),
+    ("stop.angle_deg", math.inf),
+    ("stop.angle_deg", 90.0),  # leaves no working mode (14)
+    ("stop.stiffness", -300.0),
+    ("stop.stiffness", math.nan),
+    ("stop.restitution", 0.0),
+    ("stop.kind", "soft"),
 ]
 
 
@@ -186,3 +193,16 @@ def test_random_designs_solve_and_fast_paths_agree_with_pinocchio(design):
     c = closure(robot, qg)
     assert np.max(np.abs(robot.closure_residual(c.q))) < 1e-10
     np.testing.assert_allclose(robot.point("P", c.q), eq.p, atol=1e-8)
+
+
+def test_a_stop_travels_through_design_and_urdf_files(tmp_path):
+    d = rmin_pin.design_of("rmin", {"stop.angle_deg": 10.0, "stop.kind": "bumper"})
+    assert d.stop.angle == pytest.approx(math.radians(10.0)) and d.stop.kind == "bumper"
+    assert d.design_hash != robot_parameters("rmin").design_hash
+    assert read_design(write_design(d, tmp_path / "d.toml")) == d
+    from rmin_pin.robots.urdf import write_design_files
+
+    urdf, _ = write_design_files(d, tmp_path)
+    assert rmin_pin.load_files(urdf).design == d
+    with pytest.raises(rmin_pin.ParameterError, match="stop.angle_deg"):
+        rmin_pin.design_of("fivebar", {"stop.angle_deg": 5.0})

@@ -7,7 +7,8 @@ adds only what a URDF cannot say, and every one of its fields is read and checke
 ``format``, ``robot`` (the design's name), ``urdf`` (the file it goes with),
 ``plane``, ``coordinates``, ``actuated``, ``closures``, ``end_effector``,
 ``preload_spring`` (joint, stiffness, count, free length, rod length, energy),
-``motor_torque_limit`` and ``working_mode``. A URDF that is not of this family, or a
+``motor_torque_limit``, ``mechanical_stop`` and ``working_mode``. A URDF that is not of
+this family, or a
 sidecar that contradicts it, raises :class:`~rmin_pin.errors.ModelError` naming the
 mismatch.
 """
@@ -40,6 +41,7 @@ SIDECAR_KEYS = (
     "end_effector",
     "preload_spring",
     "motor_torque_limit",
+    "mechanical_stop",
     "working_mode",
 )
 _TOL = 1e-12  # relative tolerance of number comparisons between the two files
@@ -222,6 +224,8 @@ def design_from_model(model: pin.Model, urdf: str, sidecar: dict[str, Any]) -> R
         tree["spring"] = {k2: bar.get(k2) for k2 in ("stiffness", "free_length", "count")}
     tree["motor_torque_limit"] = sidecar["motor_torque_limit"]
     tree["working_mode"] = sidecar["working_mode"]
+    if sidecar["mechanical_stop"] is not None:
+        tree["stop"] = sidecar["mechanical_stop"]
     try:
         design = design_from_dict(tree)
     except ParameterError as exc:

@@ -10,6 +10,11 @@ A design reads as a flat table of dotted keys (SI units, radians)::
     spring.{stiffness [N/m], free_length [m], count}    the preload spring(s), Eq. (A7)
     working_mode.{q11, q21, qi3, theta1, theta2}        bounds (lower, upper) [rad], (11)-(16)
     working_mode.z_max [m]                              (13)
+    stop.{angle_deg [deg], kind, stiffness [N m/rad], restitution}
+                                                        the mechanical stop (R-Min, Sec. 5.3)
+
+Setting a ``stop.*`` key on a design without a stop adds one (rigid by default, see
+:class:`~rmin_pin.robots.parameters.MechanicalStop`).
 
 Leg keys apply to both legs; ``leg1.proximal.mass`` (or ``leg2.``) sets one leg only.
 One derived key moves the passive joint along the distal arm (R-Min):
@@ -29,6 +34,7 @@ from rmin_pin.errors import ParameterError
 from rmin_pin.robots.parameters import (
     LINK_ROLES,
     Link,
+    MechanicalStop,
     PreloadBar,
     PreloadSpring,
     RobotParameters,
@@ -46,6 +52,7 @@ __all__ = [
 _LINK_FIELDS = tuple(f.name for f in dataclasses.fields(Link))
 _SPRING_FIELDS = tuple(f.name for f in dataclasses.fields(PreloadSpring))
 _MODE_FIELDS = tuple(f.name for f in dataclasses.fields(WorkingMode))
+_STOP_FIELDS = tuple(f.name for f in dataclasses.fields(MechanicalStop))
 _TOP = ("name", "base_half_width", "motor_torque_limit")
 _DERIVED = ("distal.split",)
 
@@ -67,6 +74,8 @@ def design_to_dict(design: RobotParameters) -> dict[str, Any]:
         k: list(v) if isinstance(v, tuple) else v
         for k, v in dataclasses.asdict(design.working_mode).items()
     }
+    if design.stop is not None:
+        out["stop"] = dataclasses.asdict(design.stop)
     return out
 
 
@@ -105,7 +114,7 @@ def design_from_dict(tree: Mapping[str, Any]) -> RobotParameters:
     ParameterError
         A missing or unknown key, or a value that is not physical.
     """
-    known = {*_TOP, "leg1", "leg2", *LINK_ROLES, "rod", "sleeve", "spring", "working_mode"}
+    known = {*_TOP, "leg1", "leg2", *LINK_ROLES, "rod", "sleeve", "spring", "working_mode", "stop"}
     for k in tree:
         if k not in known:
             raise ParameterError(
@@ -154,6 +163,12 @@ def design_from_dict(tree: Mapping[str, Any]) -> RobotParameters:
         if k not in _MODE_FIELDS:
             raise ParameterError(f"working_mode.{k}", wm_tree[k], "unknown key")
     wm = WorkingMode(**{k: tuple(v) if isinstance(v, list) else v for k, v in wm_tree.items()})
+    stop = None
+    if "stop" in tree:
+        for k in tree["stop"]:
+            if k not in _STOP_FIELDS:
+                raise ParameterError(f"stop.{k}", tree["stop"][k], "unknown key")
+        stop = MechanicalStop(**tree["stop"])
     return RobotParameters(
         name=tree["name"],
         base_half_width=tree["base_half_width"],
@@ -161,6 +176,7 @@ def design_from_dict(tree: Mapping[str, Any]) -> RobotParameters:
         preload=preload,
         motor_torque_limit=tree["motor_torque_limit"],
         working_mode=wm,
+        stop=stop,
     )
 
 
@@ -196,6 +212,8 @@ def with_overrides(
     if not overrides:
         return design
     flat = design_keys(design)
+    if any(k.startswith("stop.") for k in overrides) and "stop.angle_deg" not in flat:
+        flat.update({f"stop.{k}": v for k, v in dataclasses.asdict(MechanicalStop()).items()})
     symmetric = not any(k.startswith("leg1.") for k in flat)
     for key, value in overrides.items():
         if key in _DERIVED:
@@ -249,7 +267,7 @@ def parse_override(text: str, design: RobotParameters | None = None) -> tuple[st
     key, raw = key.strip(), raw.strip()
     if not sep or not key:
         raise ParameterError(text, text, "expected KEY=VALUE, e.g. spring.stiffness=200")
-    if key == "name":
+    if key in ("name", "stop.kind"):
         return key, raw
 
     def number(s: str) -> float | int:

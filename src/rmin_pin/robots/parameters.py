@@ -32,6 +32,8 @@ __all__ = [
     "RobotParameters",
     "Design",
     "LINK_ROLES",
+    "MechanicalStop",
+    "STOP_KINDS",
 ]
 
 #: Names of the links of a leg in design keys, proximal to distal: link (i, 1), the
@@ -175,6 +177,74 @@ class WorkingMode:
     theta2: tuple[float, float] = (-math.pi, 0.0)  # (16)
 
 
+#: Stop kinds: a rigid unilateral constraint or a compliant bumper.
+STOP_KINDS = ("rigid", "bumper")
+
+
+@dataclass(frozen=True)
+class MechanicalStop:
+    """A mechanical stop between links (i, 2) and (i, 3) of both arms (Sec. 5.3).
+
+    The passive joint cannot straighten beyond ``|q_i3| = theta_s`` on the side of its
+    working mode: ``q13 >= theta_s`` and ``q23 <= -theta_s`` (the paper's convention,
+    leg 1 bends with q13 > 0, leg 2 with q23 < 0). ``theta_s = 0`` is a real stop at the
+    straight position: it forbids folding the arm through straight.
+
+    Attributes
+    ----------
+    angle_deg : float
+        theta_s [deg] (a clearly named key; :attr:`angle` is in radians), >= 0 and below
+        the working mode's bound on |q_i3| (14).
+    kind : str
+        ``"rigid"`` (a unilateral constraint) or ``"bumper"`` (a rotational spring
+        with Hunt-Crossley damping that acts past the stop angle).
+    stiffness : float
+        Rotational stiffness of the bumper [N m/rad] (used when ``kind = "bumper"``).
+        Default 300 N m/rad: a polyurethane pad of Shore 90A (E ~ 30 MPa), 10 mm in
+        diameter and 3 mm thick (axial stiffness E A / t ~ 0.79 MN/m), pressed at 20 mm
+        from the joint axis: k = E A r^2 / t ~ 310 N m/rad.
+    restitution : float
+        Coefficient of restitution of the bumper in (0, 1] (Hunt-Crossley damping;
+        1 is elastic). Default 0.5, as for the IFMD pads (``docs/impact.md``).
+    """
+
+    angle_deg: float = 0.0  # [deg]
+    kind: str = "rigid"
+    stiffness: float = 300.0  # [N m/rad]
+    restitution: float = 0.5
+
+    @property
+    def angle(self) -> float:
+        """theta_s [rad]."""
+        return math.radians(self.angle_deg)
+
+    @property
+    def rigid(self) -> bool:
+        return self.kind == "rigid"
+
+    def validated(self, qi3_bound: float) -> MechanicalStop:
+        """This stop with its fields checked (ParameterError naming ``stop.*``)."""
+        angle = _number("stop.angle_deg", self.angle_deg, strict=False)
+        if math.radians(angle) >= qi3_bound:
+            raise ParameterError(
+                "stop.angle_deg",
+                self.angle_deg,
+                f"leaves no working mode: |q_i3| must stay below {math.degrees(qi3_bound):g} deg "
+                "(inequality 14)",
+            )
+        if self.kind not in STOP_KINDS:
+            raise ParameterError("stop.kind", self.kind, f"must be one of {', '.join(STOP_KINDS)}")
+        restitution = _number("stop.restitution", self.restitution)
+        if restitution > 1.0:
+            raise ParameterError("stop.restitution", self.restitution, "must be in (0, 1]")
+        return MechanicalStop(
+            angle_deg=angle,
+            kind=self.kind,
+            stiffness=_number("stop.stiffness", self.stiffness),
+            restitution=restitution,
+        )
+
+
 @dataclass(frozen=True)
 class RobotParameters:
     """All parameters of one robot.
@@ -195,6 +265,8 @@ class RobotParameters:
         Maximum motor torque [N m] (SIMOTICS S-1FL6).
     working_mode : WorkingMode
         Inequalities (11)-(16).
+    stop : MechanicalStop or None
+        The mechanical stop between links (i, 2) and (i, 3) (R-Min only); default none.
     """
 
     name: str
@@ -203,6 +275,7 @@ class RobotParameters:
     preload: PreloadBar | None
     motor_torque_limit: float = 23.9  # [N m]
     working_mode: WorkingMode = field(default_factory=WorkingMode)
+    stop: MechanicalStop | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -266,6 +339,12 @@ class RobotParameters:
                 theta2=_interval("working_mode.theta2", wm.theta2),
             ),
         )
+        if self.stop is not None:
+            if self.preload is None:
+                raise ParameterError(
+                    "stop.angle_deg", self.stop.angle_deg, "only R-Min designs have passive joints"
+                )
+            set_(self, "stop", self.stop.validated(min(-wm.qi3[0], wm.qi3[1])))
 
     @cached_property
     def design_hash(self) -> str:
@@ -277,6 +356,8 @@ class RobotParameters:
         """
         content = dataclasses.asdict(self)
         del content["name"]
+        if content["stop"] is None:
+            del content["stop"]  # designs without a stop keep their hash
         text = json.dumps(content, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 

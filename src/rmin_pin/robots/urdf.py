@@ -10,7 +10,8 @@ A URDF cannot describe a closed chain, so each robot is written as
   motor torque limit as their effort limit;
 * ``<name>.closures.json``: only what a URDF cannot say — the frame pairs to close
   (planar point closures in the (x, z) plane), the actuated joints, the end-effector
-  frame, the preload spring (Eq. A7), the plane and the working mode (11)-(16).
+  frame, the preload spring (Eq. A7), the plane, the working mode (11)-(16) and the
+  mechanical stop of the passive joints, if any.
   :func:`rmin_pin.core.urdf_import.design_from_model` reads every field back.
 
 The XML is written with the standard library (no import cost at ``import rmin_pin``).
@@ -244,6 +245,7 @@ def closure_sidecar(params: RobotParameters, urdf_name: str | None = None) -> di
         "end_effector": end_effector,
         "preload_spring": preload,
         "motor_torque_limit": params.motor_torque_limit,
+        "mechanical_stop": None if params.stop is None else dataclasses.asdict(params.stop),
         "working_mode": {
             k: list(v) if isinstance(v, tuple) else v
             for k, v in dataclasses.asdict(params.working_mode).items()
