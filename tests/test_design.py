@@ -206,3 +206,30 @@ def test_a_stop_travels_through_design_and_urdf_files(tmp_path):
     assert rmin_pin.load_files(urdf).design == d
     with pytest.raises(rmin_pin.ParameterError, match="stop.angle_deg"):
         rmin_pin.design_of("fivebar", {"stop.angle_deg": 5.0})
+
+
+def test_a_result_of_another_design_is_refused_naming_both():
+    rmin = rmin_pin.load("rmin")
+    stiff = rmin_pin.load("rmin", **{"spring.stiffness": 200.0})
+    eq = rmin_pin.inverse_geometrico_static(stiff, [0.0, -0.48])
+    assert eq.design_hash == stiff.design_hash
+    for call in (
+        lambda: rmin_pin.kinemato_static(rmin, eq),
+        lambda: rmin_pin.contact_stiffness(rmin, eq, "O23"),
+        lambda: rmin_pin.effective_mass(rmin, eq, "O23", [1.0, 0.0]),
+        lambda: rmin_pin.inverse_geometrico_static(rmin, [0.0, -0.47], guess=eq),
+    ):
+        with pytest.raises(rmin_pin.DesignMismatchError) as info:
+            call()
+        message = str(info.value)
+        assert stiff.name in message and rmin.design_hash[:8] in message
+        assert stiff.design_hash[:8] in message
+    # the same design under another robot object is accepted
+    again = rmin_pin.load("rmin", **{"spring.stiffness": 200.0})
+    rmin_pin.kinemato_static(again, eq)
+
+
+@pytest.mark.parametrize("bad", [[-2.25 + 0j, -0.89 + 5j], ["-2.25", "-0.89"], [True, False]])
+def test_non_real_inputs_are_refused(bad):
+    with pytest.raises(ValueError, match="real numbers"):
+        rmin_pin.forward_geometrico_static(rmin_pin.load("rmin"), bad)

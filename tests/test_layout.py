@@ -525,7 +525,7 @@ def test_package_has_no_import_cycle(package):
 @pytest.mark.xfail(
     strict=False,
     reason="private cross-imports being removed: rmin_pin.statics.equilibrium and "
-    "rmin_pin.statics.kinematostatics import _check_vector from rmin_pin.core.robot; "
+    "rmin_pin.statics.kinematostatics import check_vector from rmin_pin.core.robot; "
     "rmin_pin.viz.plots_impact imports _Geometry from rmin_pin.impact.scenario (lazy)",
 )
 def test_package_imports_no_private_name_across_subpackages(package):

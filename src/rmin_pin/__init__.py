@@ -39,6 +39,7 @@ from rmin_pin.dynamics.simulate import PassiveFriction, Trajectory, simulate
 from rmin_pin.errors import (
     ClosureError,
     ConvergenceError,
+    DesignMismatchError,
     ModelError,
     NoEquilibriumError,
     ParameterError,
@@ -86,6 +87,7 @@ __all__ = [
     "ComputedTorqueGains",
     "ConvergenceError",
     "Design",
+    "DesignMismatchError",
     "EffectiveMass",
     "ImpactResult",
     "ImpactScenario",

@@ -6,6 +6,7 @@ __all__ = [
     "RMinError",
     "ModelError",
     "ParameterError",
+    "DesignMismatchError",
     "ClosureError",
     "ConvergenceError",
     "NoEquilibriumError",
@@ -41,6 +42,11 @@ class ParameterError(RMinError, ValueError):
         super().__init__(f"{field} = {value!r}: {reason}")
         self.field = field
         self.value = value
+
+
+class DesignMismatchError(RMinError, ValueError):
+    """A result (equilibrium, map, reference, impact) computed for one design was given
+    to a robot of another design (the message names both, with their hashes)."""
 
 
 class ClosureError(RMinError):

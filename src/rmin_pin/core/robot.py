@@ -29,12 +29,21 @@ import pinocchio as pin
 from rmin_pin.core.geometry import polar_chain_rule, polar_coordinates
 from rmin_pin.core.layout import TreeLayout
 from rmin_pin.core.urdf_import import check_model, design_from_model
-from rmin_pin.errors import ModelError
+from rmin_pin.errors import DesignMismatchError, ModelError
 from rmin_pin.robots.parameters import GRAVITY, RobotParameters
 from rmin_pin.robots.registry import DesignLike, design_of
 from rmin_pin.robots.urdf import closure_sidecar, urdf_string
 
-__all__ = ["Robot", "LagrangianTerms", "PointForce", "as_robot", "load", "load_files"]
+__all__ = [
+    "Robot",
+    "LagrangianTerms",
+    "PointForce",
+    "as_robot",
+    "load",
+    "load_files",
+    "check_vector",
+    "require_design",
+]
 
 _XZ = (0, 2)  # rows of the planar plane in a 3-D vector
 
@@ -73,9 +82,19 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
-def _check_vector(name: str, value, size: int) -> np.ndarray:
-    """``value`` as a float array of shape (size,), or ValueError naming ``name``."""
-    arr = np.asarray(value, dtype=float)
+def check_vector(name: str, value, size: int) -> np.ndarray:
+    """``value`` as a float array of shape (size,), or ValueError naming ``name``.
+
+    Only real numbers are accepted: complex, boolean, string or object entries are
+    refused rather than cast (a silent cast would drop an imaginary part or read
+    ``"1.0"`` as a number).
+    """
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "fiu":
+        raise ValueError(
+            f"{name} must hold real numbers, got {arr.dtype.name} values {arr.tolist()!r}"
+        )
+    arr = arr.astype(float, copy=False)
     if arr.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},), got {arr.shape}")
     if not all(map(math.isfinite, arr.tolist())):
@@ -272,7 +291,7 @@ class Robot:
 
     def paper_configuration(self, q: np.ndarray) -> np.ndarray:
         """Paper coordinates x = [qa; qd; p] from tree coordinates q."""
-        q = _check_vector("q", q, self.nq)
+        q = check_vector("q", q, self.nq)
         x = np.empty(self.n)
         x[0:2] = q[self.layout.tree_of_qa]
         x[2 : 2 + self.nd] = q[self.layout.tree_of_qd]
@@ -282,14 +301,14 @@ class Robot:
     # ---------------------------------------------------------- kinematics
     def point(self, name: str, q: np.ndarray) -> np.ndarray:
         """World (x, z) position of a named point at tree configuration q [m]."""
-        q = _check_vector("q", q, self.nq)
+        q = check_vector("q", q, self.nq)
         jid, off = self._resolve_point(name)
         pin.forwardKinematics(self.model, self.data, q)
         return (self.data.oMi[jid].act(off))[list(_XZ)]
 
     def points(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """All named points at q, as a dict name -> (x, z) [m]."""
-        q = _check_vector("q", q, self.nq)
+        q = check_vector("q", q, self.nq)
         pin.forwardKinematics(self.model, self.data, q)
         return {n: self.data.oMi[j].act(o)[list(_XZ)] for n, (j, o) in self._points.items()}
 
@@ -306,7 +325,7 @@ class Robot:
 
     def point_jacobian(self, name: str, q: np.ndarray) -> np.ndarray:
         """Planar Jacobian d(x, z)/dq (2 x nq) of a named point in tree coordinates."""
-        q = _check_vector("q", q, self.nq)
+        q = check_vector("q", q, self.nq)
         jid, off = self._resolve_point(name)
         pin.computeJointJacobians(self.model, self.data, q)
         c = self.data.oMi[jid].act(off)
@@ -318,7 +337,7 @@ class Robot:
 
         R-Min: ``[tip1 - P, tip2 - P]`` (4,); five-bar: ``tip1 - tip2`` (2,) [m].
         """
-        q = _check_vector("q", q, self.nq)
+        q = check_vector("q", q, self.nq)
         pin.framesForwardKinematics(self.model, self.data, q)
         out = []
         for c in self.sidecar["closures"]:
@@ -329,7 +348,7 @@ class Robot:
 
     def closure_jacobian(self, q: np.ndarray) -> np.ndarray:
         """Jacobian of :meth:`closure_residual` in tree coordinates (full row rank)."""
-        q = _check_vector("q", q, self.nq)
+        q = check_vector("q", q, self.nq)
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
         rows = []
@@ -383,7 +402,7 @@ class Robot:
         preload spring (A7), a payload of mass ``payload`` [kg] at P and the
         potential ``-p_c^T f`` of constant forces at named points.
         """
-        q = _check_vector("q", q, self.nq)
+        q = check_vector("q", q, self.nq)
         U = pin.computePotentialEnergy(self.model, self.data, q) + self.spring_energy(q)
         if payload:
             U += payload * GRAVITY * self.point("P", q)[1]
@@ -393,14 +412,14 @@ class Robot:
 
     def potential_gradient(self, q: np.ndarray) -> np.ndarray:
         """dU/dq in tree coordinates (gravity from Pinocchio + spring)."""
-        q = _check_vector("q", q, self.nq)
+        q = check_vector("q", q, self.nq)
         g = pin.computeGeneralizedGravity(self.model, self.data, q).copy()
         self._add_spring(q, g, None)
         return g
 
     def potential_hessian(self, q: np.ndarray) -> np.ndarray:
         """d2U/dq2 in tree coordinates (Pinocchio gravity derivatives + spring)."""
-        q = _check_vector("q", q, self.nq)
+        q = check_vector("q", q, self.nq)
         H = pin.computeGeneralizedGravityDerivatives(self.model, self.data, q).copy()
         self._add_spring(q, None, H)
         return H
@@ -670,3 +689,27 @@ def as_robot(robot: Robot | RobotParameters | str) -> Robot:
     if isinstance(robot, RobotParameters | str | Path):
         return load(robot)
     raise TypeError(f"expected a Robot, a design or a robot name, got {type(robot).__name__}")
+
+
+def require_design(robot: Robot, design_hash: str, name: str, what: str = "a result") -> None:
+    """Refuse a result computed for another design than ``robot``'s.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot the result is given to.
+    design_hash, name : str
+        The design hash and name the result carries.
+    what : str
+        What the result is, for the message (``"an equilibrium"``...).
+
+    Raises
+    ------
+    DesignMismatchError
+        Naming both designs and their hashes.
+    """
+    if design_hash != robot.design_hash:
+        raise DesignMismatchError(
+            f"{what} of design {name!r} ({design_hash[:8] or 'no hash'}) given to a robot of "
+            f"design {robot.name!r} ({robot.design_hash[:8]})"
+        )

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rmin_pin.core.robot import Robot
+from rmin_pin.core.robot import Robot, require_design
 from rmin_pin.errors import SingularityError
 from rmin_pin.safety.stiffness import _reduced_mass_matrix, direction, generalized_coordinates
 from rmin_pin.statics.equilibrium import Equilibrium, inverse_geometrico_static
@@ -175,8 +175,7 @@ def effective_mass(
     """
     if motors not in MOTOR_MODES:
         raise ValueError(f"motors must be one of {MOTOR_MODES}, got {motors!r}")
-    if eq.robot != robot.name:
-        raise ValueError(f"equilibrium of {eq.robot!r} given for robot {robot.name!r}")
+    require_design(robot, eq.design_hash, eq.robot, "an equilibrium")
     u = direction(n)
     Jc_tree = robot.point_jacobian(point, eq.q)  # validates the point name
     S = velocity_map(robot, eq.q)

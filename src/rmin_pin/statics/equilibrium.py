@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg.lapack import dgesv
 
-from rmin_pin.core.robot import PointForce, Robot, _check_vector
+from rmin_pin.core.robot import PointForce, Robot, check_vector, require_design
 from rmin_pin.core.working_mode import (
     canonical_angles,
     classify_working_mode,
@@ -93,6 +93,9 @@ class Equilibrium:
         Hessian of L w.r.t. all paper coordinates x at the solution (n x n).
     constraint_jacobian : numpy.ndarray
         d phi / d x at the solution (4 x n).
+    design_hash : str
+        Hash of the robot's design (:attr:`rmin_pin.Design.design_hash`): a solver or
+        an analysis refuses an equilibrium of another design.
     """
 
     robot: str
@@ -112,6 +115,7 @@ class Equilibrium:
     forces: tuple[PointForce, ...] = field(default=())
     hessian: np.ndarray | None = field(default=None, repr=False)
     constraint_jacobian: np.ndarray | None = field(default=None, repr=False)
+    design_hash: str = ""
     #: the solver's KKT system at the solution, in tree order (variables, kkt_matrix),
     #: read through :func:`kkt_state`; not an init argument, so
     #: :func:`dataclasses.replace` drops it
@@ -189,6 +193,7 @@ def _equilibrium(
         forces,
         kkt_matrix.take(hessian_flat),  # hessian
         kkt_matrix.take(jacobian_flat),  # constraint_jacobian
+        robot.design_hash,
     )
     object.__setattr__(eq, "_kkt", (sol.variables, kkt_matrix))
     return eq
@@ -266,8 +271,7 @@ def _start(robot: Robot, solver: StaticsSolver, guess, fixed: str, value: np.nda
     """
     exact = solver.structure.straight_legs_exact
     if isinstance(guess, Equilibrium) and not exact:
-        if guess.robot != robot.name:
-            raise ValueError(f"guess is an equilibrium of {guess.robot!r}, not of {robot.name!r}")
+        require_design(robot, guess.design_hash, guess.robot, "the guess, an equilibrium")
         if guess.hessian is not None:
             return _predict(solver.blocks(fixed), guess, robot, value)
     layout = solver.layout
@@ -283,7 +287,7 @@ def _start(robot: Robot, solver: StaticsSolver, guess, fixed: str, value: np.nda
         x0 = guess.x
         z[n:] = guess.lam
     else:
-        x0 = _check_vector("guess", guess, robot.n).copy()
+        x0 = check_vector("guess", guess, robot.n).copy()
     if fixed == "qa":
         x0[0:2] = value
     else:
@@ -301,14 +305,14 @@ def _check_forces(payload: float, forces) -> tuple[PointForce, ...]:
     for f in forces:
         if not isinstance(f, PointForce):
             raise ValueError(f"forces must be PointForce objects, got {f!r}")
-        _check_vector(f"force at {f.point}", f.force, 2)
+        check_vector(f"force at {f.point}", f.force, 2)
     return forces
 
 
 def _solve(robot, fixed, value, guess, payload, forces, check_working_mode, tol, max_iter):
     """Check the inputs, start, run Newton on Eq. (4) with ``fixed`` held at ``value``
     and build the :class:`Equilibrium` (shared by the forward and inverse models)."""
-    value = _check_vector(fixed, value, 2)
+    value = check_vector(fixed, value, 2)
     forces = _check_forces(payload, forces)
     solver = statics_solver(robot)
     z = _start(robot, solver, guess, fixed, value)

@@ -52,7 +52,7 @@ import numpy as np
 from scipy.linalg.lapack import dgesdd as _dgesdd
 from scipy.linalg.lapack import dgetrf as _dgetrf
 
-from rmin_pin.core.robot import Robot, _check_vector
+from rmin_pin.core.robot import Robot, check_vector, require_design
 from rmin_pin.errors import SingularityError
 from rmin_pin.robots.configurations import (
     IMPACT_CONFIGURATIONS,
@@ -201,13 +201,13 @@ class KinematoStatic:
 
     def forward(self, qa_dot) -> Velocity:
         """Forward kinemato-static model (Eq. 9) for motor velocities ``qa_dot`` [rad/s]."""
-        qa_dot = _check_vector("qa_dot", qa_dot, 2)
+        qa_dot = check_vector("qa_dot", qa_dot, 2)
         y = self.forward_matrix() @ qa_dot
         return Velocity(qa_dot=qa_dot.copy(), qd_dot=y[2:], p_dot=y[:2])
 
     def inverse(self, p_dot) -> Velocity:
         """Inverse kinemato-static model (Eq. 10) for an end-effector velocity [m/s]."""
-        p_dot = _check_vector("p_dot", p_dot, 2)
+        p_dot = check_vector("p_dot", p_dot, 2)
         y = self.inverse_matrix() @ p_dot
         return Velocity(qa_dot=y[:2], qd_dot=y[2:], p_dot=p_dot.copy())
 
@@ -275,8 +275,7 @@ def check_equilibrium(robot: Robot, eq: Equilibrium) -> None:
     """
     if not isinstance(eq, Equilibrium):
         raise ValueError(f"expected an Equilibrium, got {type(eq).__name__}")
-    if eq.robot != robot.name:
-        raise ValueError(f"an equilibrium of {eq.robot!r} given for robot {robot.name!r}")
+    require_design(robot, eq.design_hash, eq.robot, "an equilibrium")
     if eq.hessian is None or eq.constraint_jacobian is None:
         raise ValueError(
             "the equilibrium carries no Hessian / constraint Jacobian; solve it with "
@@ -397,7 +396,7 @@ def paper_point_jacobian(robot: Robot, name: str, x) -> np.ndarray:
     ModelError
         If the point name is unknown.
     """
-    x = _check_vector("x", x, robot.n)
+    x = check_vector("x", x, robot.n)
     q = robot.tree_configuration(x)
     Jq = robot.point_jacobian(name, q)  # 2 x nq
     layout = robot.layout

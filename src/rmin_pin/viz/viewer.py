@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from rmin_pin.core.robot import Robot
+from rmin_pin.core.robot import Robot, require_design
 from rmin_pin.statics.equilibrium import Equilibrium, forward_geometrico_static
 from rmin_pin.viz.animation import animation_clip, trajectory_frames
 from rmin_pin.viz.meshcat_backends import LocalServer, OfflineWindow, start_local_server
@@ -172,8 +172,7 @@ class RobotViewer:
         """Show an equilibrium of the geometrico-static model (Eq. 4); returns it."""
         if not isinstance(eq, Equilibrium):
             raise TypeError(f"eq must be an Equilibrium, got {type(eq).__name__}")
-        if eq.robot != self.robot.name:
-            raise ValueError(f"equilibrium of {eq.robot!r} shown on {self.robot.name!r}")
+        require_design(self.robot, eq.design_hash, eq.robot, "an equilibrium")
         self.display(eq.q)
         self.equilibrium = eq
         return eq
