@@ -136,6 +136,8 @@ class WorkspaceMap(GridResult):
         Motor torque limit applied [N m] (None: unlimited).
     seconds : float
         Wall time of the computation [s].
+    design_hash : str
+        Hash of the robot's design (:attr:`rmin_pin.Design.design_hash`).
     """
 
     robot: str
@@ -144,6 +146,7 @@ class WorkspaceMap(GridResult):
     resolution: float
     torque_limit: float | None
     seconds: float = 0.0
+    design_hash: str = ""
 
     @property
     def inside(self) -> np.ndarray:
@@ -201,6 +204,7 @@ class WorkspaceMap(GridResult):
         """JSON-friendly summary: area, counts per exclusion cause, grid and timing."""
         return {
             "robot": self.robot,
+            "design_hash": self.design_hash,
             "resolution_m": self.resolution,
             "torque_limit_Nm": self.torque_limit,
             "area_m2": self.area,
@@ -215,6 +219,7 @@ class WorkspaceMap(GridResult):
         path = Path(path)
         data = {f.name: getattr(self, f.name) for f in fields(self)}
         data["robot"] = np.array(self.robot)
+        data["design_hash"] = np.array(self.design_hash)
         data["torque_limit"] = np.array(
             np.nan if self.torque_limit is None else self.torque_limit, float
         )
@@ -241,6 +246,7 @@ class WorkspaceMap(GridResult):
             raise WorkspaceError(f"{path} is not a workspace map (missing {', '.join(missing)})")
         kw = {n: data[n] for n in names}
         kw["robot"] = str(kw["robot"])
+        kw["design_hash"] = str(kw["design_hash"])
         tl = float(kw["torque_limit"])
         kw["torque_limit"] = None if math.isnan(tl) else tl
         for n in ("resolution", "seconds"):
@@ -373,6 +379,7 @@ def compute_workspace(
     arrays = {f: np.concatenate([getattr(b, f) for b in parts], axis=1) for f in CELL_FIELDS}
     wmap = WorkspaceMap(
         robot=robot.name,
+        design_hash=robot.design_hash,
         x=x,
         z=z,
         resolution=float(resolution),
