@@ -6,7 +6,8 @@ import re
 import subprocess
 import sys
 
-from rmin_pin.report.builder import SECTIONS, _load_sections
+from rmin_pin.report import write_report
+from rmin_pin.report.provenance import markdown_tables
 
 
 def test_report_tiny_produces_every_listed_figure(tmp_path):
@@ -23,8 +24,30 @@ def test_report_tiny_produces_every_listed_figure(tmp_path):
     assert figures, "the report lists no figure"
     missing = [f for f in figures if not (out / f).is_file()]
     assert not missing, f"figures listed but not written: {missing}"
-    _load_sections()
-    names = [name for name, _ in SECTIONS]
-    for name in ("statics", "workspace", "dynamics", "control", "stiffness", "impact"):
-        assert name in names
+    names = re.findall(r"section `(\w+)` computed", index)
+    for name in ("statics", "workspace", "dynamics", "control", "stiffness", "impact", "design"):
         assert f"section `{name}`" in index
+    # every Markdown table is also a CSV file with the same cells
+    import csv
+    import json
+
+    csvs = re.findall(r"\[(tables/[^\]]+\.csv)\]", index)
+    assert len(csvs) == len(markdown_tables(index))
+    first = list(csv.reader((out / csvs[0]).open()))
+    assert first == [[c.replace("`", "").replace("**", "") for c in row]
+                     for row in markdown_tables(index)[0]]
+    record = json.loads((out / "provenance.json").read_text())
+    assert record["version"] and record["pin"] and record["settings"]["quick"] is True
+    assert record["sections"] == names
+
+
+def test_markdown_tables_are_read_back():
+    md = "text\n\n| a | b |\n|---|---|\n| 1 | `x` |\n\nmore\n| c |\n|:-:|\n| 2 |\n"
+    assert markdown_tables(md) == [[["a", "b"], ["1", "`x`"]], [["c"], ["2"]]]
+
+
+def test_unknown_section_is_refused(tmp_path):
+    import pytest
+
+    with pytest.raises(ValueError, match="statisc"):
+        write_report(tmp_path, only=("statisc",))

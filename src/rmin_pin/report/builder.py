@@ -10,6 +10,7 @@ workspace, dynamics, control, stiffness, impact) registers its sections with
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from rmin_pin.files import atomic_write_text, directory_lock, output_directory
+from rmin_pin.report.provenance import provenance, tables_as_csv
 
 __all__ = ["Section", "ReportSettings", "SECTIONS", "section", "write_report"]
 
@@ -110,6 +112,9 @@ def _write(out: Path, settings: ReportSettings, only, progress: bool, tqdm) -> P
         sec = fn(out, settings)
         dt = time.perf_counter() - t0
         parts.append(f"## {sec.title}\n\n{sec.markdown}\n")
+        csvs = tables_as_csv(sec.markdown, name, out)
+        if csvs:
+            parts.append("Tables as CSV: " + ", ".join(f"[{c}]({c})" for c in csvs) + "\n")
         for fig in sec.figures:
             parts.append(f"![{fig}]({fig})\n")
         parts.append(f"*section `{name}` computed in {dt:.1f} s*\n")
@@ -117,6 +122,10 @@ def _write(out: Path, settings: ReportSettings, only, progress: bool, tqdm) -> P
     parts.append(
         f"\nTotal: {time.perf_counter() - total:.1f} s. Figures: {', '.join(figures) or 'none'}.\n"
     )
+    record = provenance(settings, [n for n, _ in chosen])
+    record["seconds"] = round(time.perf_counter() - total, 1)
+    atomic_write_text(out / "provenance.json", json.dumps(record, indent=2) + "\n")
+    parts.append("What it was computed with: [provenance.json](provenance.json).\n")
     return atomic_write_text(out / "index.md", "\n".join(parts))
 
 
