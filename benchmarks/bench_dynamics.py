@@ -3,7 +3,7 @@
 Prints, per robot, medians in the same process of:
 - ``rmin_pin.dynamics.reduced.reduced_dynamics`` (closed-form closure/S/drift, Pinocchio
   crba + rnea), µs per call;
-- its dense Pinocchio-frame variant (``ReducedModel.reduced_dynamics_reference``:
+- its dense Pinocchio-frame variant (``rmin_pin.dynamics.reduced_dynamics_reference``:
   ``Robot.closure_jacobian``, ``getFrameClassicalAcceleration``, ``nonLinearEffects``);
 - the baseline a user would otherwise write: the sympy-lambdified Lagrange model
   ``rmin_pin.dynamics.lagrange.reduced_dynamics``; and the ratio;
@@ -63,7 +63,6 @@ def main() -> int:
     for name in args.robot:
         robot = rmin_pin.load(name)
         sts = dyn.sample_working_mode_states(robot, args.n)
-        rm = dyn.reduced_model(robot)
         params = robot.params
         # warm-up (lambdify, caches) and accuracy on the same states
         err_m = err_c = 0.0
@@ -73,7 +72,7 @@ def main() -> int:
             err_m = max(err_m, np.abs(a.M - b.M).max() / np.abs(b.M).max())
             err_c = max(err_c, np.abs(a.c - b.c).max() / np.abs(b.c).max())
         t_pin = median_us(partial(dyn.reduced_dynamics, robot), sts)
-        t_ref = median_us(rm.reduced_dynamics_reference, sts, inner=5)
+        t_ref = median_us(partial(dyn.reduced_dynamics_reference, robot), sts, inner=5)
         t_lag = median_us(partial(lg.reduced_dynamics, params), sts, inner=5)
         qe = dyn.free_equilibrium(robot)
         q0 = qe + np.array([0.05, -0.025, 0.035, 0.015])[: qe.size]

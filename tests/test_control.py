@@ -19,7 +19,8 @@ from rmin_pin.control.computed_torque import (
 from rmin_pin.control.tracking import initial_state, track
 from rmin_pin.control.trajectory import motor_reference, reference_move
 from rmin_pin.dynamics import lagrange
-from rmin_pin.dynamics.plant import dynamics_adapter
+from rmin_pin.dynamics.friction import PassiveFriction
+from rmin_pin.dynamics.plant import LagrangePlant, PinocchioPlant, Plant, make_plant
 from rmin_pin.statics.equilibrium import fivebar_like_guess
 
 DT_REF = 2e-3  # [s], reference sampling for the tests
@@ -92,7 +93,7 @@ def test_integral_term_removes_a_constant_torque_disturbance(fivebar, fivebar_re
     ctl = ComputedTorqueController(fivebar, fivebar_ref, integral=False)
     without = track(fivebar, fivebar_ref, ctl, **kw)
     qa = without.qg[-1]
-    M, _ = dynamics_adapter(fivebar, "lagrange").reduced(qa, np.zeros(2))
+    M, _ = LagrangePlant(fivebar).reduced(qa, np.zeros(2))
     offset = -np.linalg.solve(M, d) / ctl.gains.kp
     np.testing.assert_allclose(without.motor_error[-1], offset, rtol=1e-4)
 
@@ -251,20 +252,35 @@ def test_rmin_tracks_the_reference_move_with_small_errors(rmin, rmin_ref):
     )
 
 
-def test_adapter_backends_agree(rmin, fivebar):
+def test_plant_backends_agree(rmin, fivebar):
+    """The Pinocchio plant and the Lagrange oracle: same M, c, S and qc."""
     for robot, qg in (
         (rmin, np.array([-2.2532, -0.8884, 1.55, -1.55])),
         (fivebar, np.array([-2.25, -0.89])),
     ):
-        try:
-            pin_ad = dynamics_adapter(robot, "pinocchio")
-        except ValueError:
-            pytest.skip("rmin_pin.dynamics.reduced not available")
-        lg_ad = dynamics_adapter(robot, "lagrange")
+        pin_plant = PinocchioPlant(robot)
+        lg_plant = LagrangePlant(robot)
+        assert (pin_plant.backend, lg_plant.backend) == ("pinocchio", "lagrange")
         dq = np.linspace(0.4, -0.6, qg.size)
-        for a, b in zip(pin_ad.reduced(qg, dq), lg_ad.reduced(qg, dq), strict=True):
+        for a, b in zip(pin_plant.reduced(qg, dq), lg_plant.reduced(qg, dq), strict=True):
             np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-10)
-        np.testing.assert_allclose(pin_ad.dependent(qg), lg_ad.dependent(qg), atol=1e-12)
+        np.testing.assert_allclose(pin_plant.dependent(qg), lg_plant.dependent(qg), atol=1e-12)
+        np.testing.assert_allclose(
+            pin_plant.velocity_map(qg), lg_plant.velocity_map(qg), atol=1e-12
+        )
+        tau = np.array([-3.0, 2.0])
+        np.testing.assert_allclose(
+            pin_plant.forward(qg, dq, tau), lg_plant.forward(qg, dq, tau), rtol=1e-9, atol=1e-9
+        )
+
+
+def test_make_plant_is_explicit(fivebar):
+    """The caller names the implementation; an unknown name is an error, not a fallback."""
+    assert isinstance(make_plant(fivebar), PinocchioPlant)
+    assert isinstance(make_plant(fivebar, "lagrange"), LagrangePlant)
+    for bad in ("auto", "sympy"):
+        with pytest.raises(ValueError, match="backend must be one of"):
+            make_plant(fivebar, bad)
 
 
 # -------------------------------------------------------------------- bad input
@@ -287,13 +303,9 @@ def test_bad_controller_input(fivebar, rmin, fivebar_ref):
 def test_passive_friction_agrees_between_backends(rmin):
     """Friction in the passive joints: same qg'' from the Pinocchio and Lagrange plants,
     and it dissipates (the friction power is negative)."""
-    simulate = pytest.importorskip("rmin_pin.dynamics.simulate")
-    try:
-        pin_ad = dynamics_adapter(rmin, "pinocchio")
-    except ValueError:
-        pytest.skip("rmin_pin.dynamics.reduced not available")
-    lg_ad = dynamics_adapter(rmin, "lagrange")
-    fr = simulate.PassiveFriction(viscous=0.2, coulomb=0.05)
+    pin_ad = PinocchioPlant(rmin)
+    lg_ad = LagrangePlant(rmin)
+    fr = PassiveFriction(viscous=0.2, coulomb=0.05)
     qg = np.array([-2.2532, -0.8884, 1.55, -1.55])
     dq = np.array([0.5, -0.3, 0.2, 0.1])
     tau = np.array([-9.0, 9.5])
@@ -342,3 +354,9 @@ def test_report_section_on_tiny_settings(tmp_path):
     for fig in sec.figures:
         assert (tmp_path / fig).stat().st_size > 0
     assert sec.markdown.count("| R-Min") >= 2 and "| five-bar |" in sec.markdown
+
+
+def test_plant_is_abstract(fivebar):
+    """A plant must give M, c, S and qc: the base class cannot stand in for one."""
+    with pytest.raises(TypeError):
+        Plant(fivebar)

@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rmin_pin import closure, forward_geometrico_static, reduced_dynamics
+from rmin_pin import forward_geometrico_static, reduced_dynamics
 from rmin_pin.dynamics import lagrange as lg
 from rmin_pin.dynamics import reduced as dyn
 from rmin_pin.errors import ClosureError, SingularityError
@@ -112,10 +112,9 @@ def test_velocity_map_and_drift_by_finite_differences(robot, states):
 
 def test_fast_path_matches_pinocchio_frames(robot, states):
     """Closed-form J, S, S' qg' equal Pinocchio's frame Jacobians and accelerations."""
-    rm = dyn.reduced_model(robot)
     for qg, dqg in states[:20]:
         fast = dyn.reduced_dynamics(robot, qg, dqg)
-        ref = rm.reduced_dynamics_reference(qg, dqg)
+        ref = dyn.reduced_dynamics_reference(robot, qg, dqg)
         np.testing.assert_allclose(
             fast.closure_jacobian, robot.closure_jacobian(fast.q), atol=1e-14
         )
@@ -355,3 +354,4 @@ def test_type2_singularity_raises(fivebar):
     assert cl.singularity_measure < 1e-6
     with pytest.raises(SingularityError, match="qg ="):
         dyn.reduced_dynamics(fivebar, qg, np.zeros(2))
+

@@ -64,16 +64,19 @@ def _run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from rmin_pin.core.robot import load
-    from rmin_pin.dynamics.reduced import free_equilibrium
-    from rmin_pin.dynamics.simulate import PassiveFriction, simulate
+    from rmin_pin.dynamics.friction import PassiveFriction
+    from rmin_pin.dynamics.simulate import simulate
+    from rmin_pin.dynamics.states import free_equilibrium
+    from rmin_pin.dynamics.structure import mechanism_structure
     from rmin_pin.viz.plots_dynamics import plot_free_motion
 
     robot = load(args.robot)
-    n = 4 if robot.underactuated else 2
+    structure = mechanism_structure(robot)
+    n = structure.n_generalized
     torque = np.zeros(2) if args.torque is None else np.array(args.torque)
     if args.equilibrium is not None:
         eq = forward_geometrico_static(robot, args.equilibrium)
-        qg0 = np.array([*eq.qa, eq.qd[0], eq.qd[2]]) if robot.underactuated else eq.qa
+        qg0 = structure.generalized_from_statics(eq.qa, eq.qd)
         if args.torque is None:
             torque = eq.motor_torques
         start = "equilibrium"

@@ -45,10 +45,7 @@ def run(args: argparse.Namespace) -> int:
 
     friction = None
     if args.viscous > 0:
-        try:
-            from rmin_pin.dynamics.simulate import PassiveFriction
-        except ImportError as exc:
-            raise SystemExit("rmin-pin track: --viscous needs rmin_pin.dynamics.simulate") from exc
+        from rmin_pin.dynamics.friction import PassiveFriction
 
         friction = PassiveFriction(viscous=args.viscous)
     names = ROBOT_NAMES if args.robot == "all" else (args.robot,)

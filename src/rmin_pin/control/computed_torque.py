@@ -52,20 +52,23 @@ import numpy as np
 
 from rmin_pin.control.trajectory import MotorReference
 from rmin_pin.core.robot import Robot
-from rmin_pin.dynamics.plant import Backend, DynamicsAdapter, dynamics_adapter
+from rmin_pin.dynamics.plant import Backend, Plant, make_plant
+from rmin_pin.dynamics.structure import ACTUATED, mechanism_structure
 from rmin_pin.errors import ClosureError, SingularityError
 
 __all__ = [
+    "ComputedTorqueController",
     "ComputedTorqueGains",
-    "Measurement",
     "ControllerTick",
     "EncoderStateEstimator",
+    "Measurement",
     "TrackingErrorDetector",
-    "ComputedTorqueController",
     "saturate",
 ]
 
 Mode = Literal["tracking", "gravity_compensation"]
+
+_UNACTUATED = slice(ACTUATED.stop, None)  # qu = qg[2:] = [q12, q22] of R-Min (Eq. 20)
 
 
 @dataclass(frozen=True)
@@ -163,7 +166,7 @@ class EncoderStateEstimator:
     def __init__(self, robot: Robot) -> None:
         p = robot.params
         self.robot_name = robot.name
-        self.underactuated = robot.underactuated
+        self.structure = mechanism_structure(robot)
         b = p.base_half_width
         self._base = ((-b, 0.0), (b, 0.0))
         self._prox = (p.legs[0][0].length, p.legs[1][0].length)
@@ -178,7 +181,7 @@ class EncoderStateEstimator:
             If the distal legs cannot meet for these motor angles.
         """
         q11, q21 = float(qa[0]), float(qa[1])
-        if not self.underactuated:
+        if not self.structure.has_unactuated:
             return np.array([q11, q21]), np.array([float(dqa[0]), float(dqa[1])])
         (b1x, _), (b2x, _) = self._base
         l11, l21 = self._prox
@@ -271,8 +274,10 @@ class ComputedTorqueController:
     impact_detector : callable or None
         ``detector(tick: ControllerTick) -> bool`` called at each tick in tracking
         mode; ``True`` latches the gravity-compensation mode.
-    backend : {"auto", "pinocchio", "lagrange"}
-        Dynamic model used inside the controller.
+    backend : {"pinocchio", "lagrange"}
+        Dynamic model used inside the controller (if ``dynamics`` is not given).
+    dynamics : Plant, optional
+        The dynamic model used inside the controller.
     """
 
     def __init__(
@@ -285,8 +290,8 @@ class ComputedTorqueController:
         state: Literal["encoders", "exact"] = "encoders",
         integral: bool = True,
         impact_detector: Callable[[ControllerTick], bool] | None = None,
-        backend: Backend = "auto",
-        dynamics: DynamicsAdapter | None = None,
+        backend: Backend = "pinocchio",
+        dynamics: Plant | None = None,
     ) -> None:
         if reference.robot != robot.name:
             raise ValueError(f"reference is for {reference.robot!r}, not for {robot.name!r}")
@@ -307,9 +312,9 @@ class ComputedTorqueController:
         self.state = state
         self.use_integral = integral
         self.impact_detector = impact_detector
-        self.dynamics = dynamics or dynamics_adapter(robot, backend)
+        self.dynamics = dynamics or make_plant(robot, backend)
         self.estimator = EncoderStateEstimator(robot)
-        self.underactuated = robot.underactuated
+        self.structure = mechanism_structure(robot)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -344,17 +349,19 @@ class ComputedTorqueController:
     def decoupling(self, qg: np.ndarray, dqg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(Lambda, b)`` of Eq. (21): ``tau = Lambda qa'' + b`` (five-bar: ``(M, c)``)."""
         M, c = self.dynamics.reduced(qg, dqg)
-        if not self.underactuated:
+        if not self.structure.has_unactuated:
             return M, c
         # M22^-1 [M21, c2] with the explicit inverse of the 2x2 block
-        a, b, cc, d = M[2, 2], M[2, 3], M[3, 2], M[3, 3]
-        det = a * d - b * cc
-        if not abs(det) > 1e-12 * (abs(a) + abs(d)) ** 2:
+        A, U = ACTUATED, _UNACTUATED
+        m22 = M[U, U]
+        d11, d12, d21, d22 = m22[0, 0], m22[0, 1], m22[1, 0], m22[1, 1]
+        det = d11 * d22 - d12 * d21
+        if not abs(det) > 1e-12 * (abs(d11) + abs(d22)) ** 2:
             raise SingularityError(f"{self.robot.name}: M22 singular at qg = {np.asarray(qg)}")
-        inv = np.array([[d, -b], [-cc, a]]) / det
-        M12 = M[:2, 2:]
-        X = inv @ M[2:, :]  # [M22^-1 M21, I]
-        return M[:2, :2] - M12 @ X[:, :2], c[:2] - M12 @ (inv @ c[2:])
+        inv = np.array([[d22, -d12], [-d21, d11]]) / det
+        M12 = M[A, U]
+        X = inv @ M[U, :]  # [M22^-1 M21, I]
+        return M[A, A] - M12 @ X[:, A], c[A] - M12 @ (inv @ c[U])
 
     def static_torque(self, qg: np.ndarray) -> np.ndarray:
         """Gravity (and spring) compensation ``b(qg, 0)`` [N m]."""

@@ -31,9 +31,14 @@ import numpy as np
 from rmin_pin.control.computed_torque import ComputedTorqueController, Measurement
 from rmin_pin.control.trajectory import MotorReference
 from rmin_pin.core.robot import Robot
-from rmin_pin.dynamics.plant import Backend, DynamicsAdapter, dynamics_adapter
+from rmin_pin.dynamics.friction import PassiveFriction
+from rmin_pin.dynamics.integrators import rk4_steps
+from rmin_pin.dynamics.plant import Backend, Plant, make_plant
+from rmin_pin.dynamics.structure import ACTUATED, mechanism_structure
 
-__all__ = ["TrackingResult", "track", "initial_state"]
+__all__ = ["TrackingResult", "initial_state", "track"]
+
+_P = slice(2, 4)  # P = [x, z] in qc (``MechanismStructure.dependent``)
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,7 +102,7 @@ class TrackingResult:
     @property
     def motor_error(self) -> np.ndarray:
         """``qa* - qa`` [rad], shape (N, 2)."""
-        return self.qa_ref - self.qg[:, :2]
+        return self.qa_ref - self.qg[:, ACTUATED]
 
     @property
     def ee_error(self) -> np.ndarray:
@@ -148,22 +153,9 @@ class TrackingResult:
 
 def initial_state(robot: Robot, reference: MotorReference) -> tuple[np.ndarray, np.ndarray]:
     """Rest at the quasi-static equilibrium of the first reference sample: ``(qg, 0)``."""
-    qa = reference.qa[0]
-    if robot.underactuated:
-        qd = reference.qd[0]  # [q12, q13, q22, q23]
-        qg = np.array([qa[0], qa[1], qd[0], qd[2]])
-    else:
-        qg = qa.copy()
+    structure = mechanism_structure(robot)
+    qg = structure.generalized_from_statics(reference.qa[0], reference.qd[0])
     return qg, np.zeros_like(qg)
-
-
-def _rk4(f, t, y, h, *args):
-    """One classical Runge-Kutta step of ``y' = f(t, y, *args)``."""
-    k1 = f(t, y, *args)
-    k2 = f(t + 0.5 * h, y + 0.5 * h * k1, *args)
-    k3 = f(t + 0.5 * h, y + 0.5 * h * k2, *args)
-    k4 = f(t + h, y + h * k3, *args)
-    return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 def track(
@@ -176,10 +168,10 @@ def track(
     substeps: int = 2,
     step: float = 2.5e-4,
     disturbance: Callable[[float], np.ndarray] | None = None,
-    friction=None,
+    friction: PassiveFriction | None = None,
     state0: tuple[np.ndarray, np.ndarray] | None = None,
-    backend: Backend = "auto",
-    plant: DynamicsAdapter | None = None,
+    backend: Backend = "pinocchio",
+    plant: Plant | None = None,
     progress: bool = False,
 ) -> TrackingResult:
     """Simulate the closed loop: true dynamics (Eq. 19) under a sampled controller.
@@ -201,14 +193,16 @@ def track(
     disturbance : callable, optional
         ``d(t) -> (2,)`` torque added to the motor torques [N m] (not seen by the
         controller).
-    friction : rmin_pin.dynamics.simulate.PassiveFriction, optional
+    friction : rmin_pin.dynamics.friction.PassiveFriction, optional
         Friction in the passive joints of the plant (default none, as in the paper's
         model, which gives no friction values).
     state0 : (qg, dqg), optional
         Initial state; default :func:`initial_state`.
-    backend : {"auto", "pinocchio", "lagrange"}
-        Dynamic model of the plant (if ``plant`` is not given).
-    plant : DynamicsAdapter, optional
+    backend : {"pinocchio", "lagrange"}
+        Dynamic model of the plant (if ``plant`` is not given) and of the default
+        controller.
+    plant : Plant, optional
+        The true dynamics (:mod:`rmin_pin.dynamics.plant`).
     progress : bool
         tqdm progress bar on stderr.
 
@@ -222,7 +216,7 @@ def track(
         raise ValueError("t_before and t_after must be >= 0 s")
     if controller is None:
         controller = ComputedTorqueController(robot, reference, backend=backend)
-    plant = plant or dynamics_adapter(robot, backend)
+    plant = plant or make_plant(robot, backend)
     controller.reset()
     period = getattr(controller, "period", None)
     h = step if period is None else period / substeps
@@ -238,7 +232,7 @@ def track(
 
     def torque(t, yy):
         qg, dqg = yy[:ng], yy[ng:]
-        tau = controller(t, Measurement(qg[:2], dqg[:2]), exact_state=(qg, dqg))
+        tau = controller(t, Measurement(qg[ACTUATED], dqg[ACTUATED]), exact_state=(qg, dqg))
         return tau
 
     def rhs(t, yy, tau):
@@ -268,8 +262,7 @@ def track(
         if k == n - 1:
             break
         held = None if period is None else tau
-        for j in range(n_sub):
-            y = _rk4(rhs, t + j * h, y, h, held)
+        y = rk4_steps(rhs, t, y, h, n_sub, held)
         if not np.all(np.isfinite(y)):
             raise FloatingPointError(f"{robot.name}: closed loop diverged at t = {t:.4f} s")
         if bar is not None:
@@ -278,7 +271,10 @@ def track(
         bar.close()
     qg, dqg = Y[:, :ng], Y[:, ng:]
     dep = np.array([plant.dependent(q) for q in qg])
-    p = dep[:, 2:4]
+    p = dep[:, _P]
+    structure = plant.structure
+    passive = list(structure.distal_passive_in_dependent())
+    passive_ref = structure.distal_passive_in_statics()
     p_ref = np.array([reference.cartesian(t) for t in ts])
     refs = [reference.evaluate(t) for t in ts]
     return TrackingResult(
@@ -293,10 +289,10 @@ def track(
         dqa_ref=np.array([r[1] for r in refs]),
         p=p,
         p_ref=p_ref,
-        passive=dep[:, 0:2] if robot.underactuated else None,
+        passive=dep[:, passive] if passive else None,
         passive_ref=(
-            np.column_stack([np.interp(ts, reference.t, reference.qd[:, j]) for j in (1, 3)])
-            if robot.underactuated
+            np.column_stack([np.interp(ts, reference.t, reference.qd[:, j]) for j in passive_ref])
+            if passive_ref
             else None
         ),
         move_duration=T,

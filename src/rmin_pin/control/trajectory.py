@@ -49,13 +49,13 @@ __all__ = [
     "REFERENCE_LENGTH",
     "REFERENCE_PEAK_SPEED",
     "SECOND_DERIVATIVE_STEP",
-    "QuinticLaw",
     "CartesianLine",
     "CartesianTrajectory",
     "MotorReference",
-    "reference_move",
-    "quasi_static_jacobian",
+    "QuinticLaw",
     "motor_reference",
+    "quasi_static_jacobian",
+    "reference_move",
 ]
 
 REFERENCE_HEIGHT = -0.48  # [m], height of Co (Table 4)

@@ -1,148 +1,187 @@
-"""Private adapter to the reduced dynamic model (Eq. 19) for control and tracking.
+"""The plant: the reduced dynamics (Eq. 19) as the controller and closed-loop simulation see it.
 
-The controller (:mod:`rmin_pin.control.computed_torque`) and the closed-loop simulation
-(:mod:`rmin_pin.control.tracking`) need three things of the dynamic model in the generalised
-coordinates ``qg`` (R-Min ``[q11, q21, q12, q22]``, five-bar ``[q11, q21]``):
+The controller (:mod:`rmin_pin.control.computed_torque`) and the closed-loop
+simulation (:mod:`rmin_pin.control.tracking`) use the dynamic model through the
+abstract :class:`Plant`, in the generalised coordinates ``qg`` (R-Min
+``[q11, q21, q12, q22]``, five-bar ``[q11, q21]``):
 
 * ``reduced(qg, dqg) -> (M, c)`` with ``[tau; 0] = M qg'' + c`` (Eq. 19);
-* ``forward(qg, dqg, tau) -> qg''`` (the plant);
+* ``forward(qg, dqg, tau, friction) -> qg''`` (the plant);
+* ``velocity_map(qg) -> S`` with ``q_tree' = S qg'``;
 * ``dependent(qg) -> qc``: ``[q13, q23, x, z]`` (R-Min) or ``[q12, q22, x, z]``.
 
-Two backends provide them: ``"pinocchio"`` (:mod:`rmin_pin.dynamics.reduced`, preferred when
-it is importable) and ``"lagrange"`` (the independent sympy model
-:mod:`rmin_pin.dynamics.lagrange`, slower, used as the baseline of the benchmarks).
+Two implementations, chosen by the caller (:data:`PLANTS`, :func:`make_plant`):
+:class:`PinocchioPlant` (:mod:`rmin_pin.dynamics.model`, the default) and
+:class:`LagrangePlant` (the independent sympy model :mod:`rmin_pin.dynamics.lagrange`,
+slower: the oracle of the tests and the baseline of the benchmarks).
 """
 
 from __future__ import annotations
 
-import importlib
-from dataclasses import dataclass
-from typing import Literal
+import abc
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import ClassVar, Literal, NamedTuple
 
 import numpy as np
 
 from rmin_pin.core.robot import Robot
+from rmin_pin.dynamics.friction import PassiveFriction
+from rmin_pin.dynamics.model import ReducedTerms, generalized_force, reduced_model, solve_reduced
+from rmin_pin.dynamics.structure import ACTUATED, mechanism_structure
+from rmin_pin.dynamics.validation import finite_vector
 
-Backend = Literal["auto", "pinocchio", "lagrange"]
+__all__ = [
+    "PLANTS",
+    "Backend",
+    "LagrangePlant",
+    "MassAndBias",
+    "PinocchioPlant",
+    "Plant",
+    "make_plant",
+]
+
+Backend = Literal["pinocchio", "lagrange"]
 
 
-@dataclass(frozen=True, eq=False)
-class DynamicsAdapter:
-    """Reduced dynamics of one robot behind a fixed interface (see module docstring)."""
+class MassAndBias(NamedTuple):
+    """``M`` and ``c`` of Eq. (19) at one state."""
 
-    robot: Robot
-    backend: str
-    n_g: int
+    M: np.ndarray  #: reduced mass matrix [kg m^2]
+    c: np.ndarray  #: Coriolis, centrifugal, gravity and spring terms [N m]
 
-    def reduced(self, qg: np.ndarray, dqg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        raise NotImplementedError
+
+class Plant(abc.ABC):
+    """Reduced dynamics of one robot behind a fixed interface (module docstring).
+
+    Parameters
+    ----------
+    robot : Robot
+
+    Attributes
+    ----------
+    backend : str
+        Name of the implementation ("pinocchio", "lagrange").
+    robot : Robot
+    n_g : int
+        Size of ``qg``.
+    """
+
+    backend: ClassVar[str]
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+        self.structure = mechanism_structure(robot)
+        self.n_g = self.structure.n_generalized
+
+    @abc.abstractmethod
+    def reduced(self, qg: np.ndarray, dqg: np.ndarray) -> MassAndBias:
+        """``(M, c)`` of Eq. (19) at ``(qg, dqg)``."""
+
+    @abc.abstractmethod
+    def velocity_map(self, qg: np.ndarray) -> np.ndarray:
+        """``S(qg)`` with ``q_tree' = S qg'`` (tree order of ``robot.coordinate_names``)."""
+
+    @abc.abstractmethod
+    def dependent(self, qg: np.ndarray) -> np.ndarray:
+        """``qc``: ``[q13, q23, x, z]`` (R-Min) or ``[q12, q22, x, z]`` [rad, m]."""
 
     def forward(
-        self, qg: np.ndarray, dqg: np.ndarray, tau: np.ndarray, friction=None
+        self,
+        qg: np.ndarray,
+        dqg: np.ndarray,
+        tau: np.ndarray,
+        friction: PassiveFriction | None = None,
     ) -> np.ndarray:
         """``qg''`` for motor torques ``tau`` (generalised force ``[tau; 0]``).
 
-        ``friction`` (a :class:`rmin_pin.dynamics.simulate.PassiveFriction`-like object with
-        ``active``, ``joint_indices(robot)`` and ``torque(rates)``) adds the
-        generalised force ``S^T tau_f`` of friction in passive tree joints.
+        ``friction`` adds the generalised force ``S^T tau_f`` of friction in passive
+        tree joints.
         """
         M, c = self.reduced(qg, dqg)
         f = -c
-        f[:2] += tau
+        f[ACTUATED] += tau
         if friction is not None and friction.active:
             S = self.velocity_map(qg)
             idx = friction.joint_indices(self.robot)
             f += S[idx].T @ friction.torque(S[idx] @ dqg)
         return np.linalg.solve(M, f)
 
-    def velocity_map(self, qg: np.ndarray) -> np.ndarray:
-        """``S(qg)`` with ``q_tree' = S qg'`` (tree order of ``robot.coordinate_names``)."""
-        raise NotImplementedError
 
-    def dependent(self, qg: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
+class PinocchioPlant(Plant):
+    """The reduced model on Pinocchio (:meth:`rmin_pin.dynamics.model.ReducedModel.evaluate`)."""
 
+    backend = "pinocchio"
 
-class _Lagrange(DynamicsAdapter):
     def __init__(self, robot: Robot) -> None:
+        super().__init__(robot)
+        self._model = reduced_model(robot)
+
+    def _terms(self, qg, dqg) -> ReducedTerms:
+        n = self.n_g
+        return self._model.evaluate(finite_vector("qg", qg, n), finite_vector("dqg", dqg, n))
+
+    def reduced(self, qg, dqg) -> MassAndBias:
+        terms = self._terms(qg, dqg)
+        return MassAndBias(terms.M, terms.c)
+
+    def dependent(self, qg) -> np.ndarray:
+        return self._model.closure(qg).qc
+
+    def velocity_map(self, qg) -> np.ndarray:
+        return self._terms(qg, np.zeros(self.n_g)).S
+
+    def forward(self, qg, dqg, tau, friction=None) -> np.ndarray:
+        terms = self._terms(qg, dqg)
+        tree_force = None
+        if friction is not None and friction.active:
+            idx = friction.joint_indices(self.robot)
+            tree_force = np.zeros(terms.q.size)
+            tree_force[idx] = friction.torque(terms.dq[idx])
+        f = generalized_force(terms.S, tau, tree_force)
+        return solve_reduced(terms.M, f - terms.c, self._model.name, qg)
+
+
+class LagrangePlant(Plant):
+    """The independent sympy Lagrange model of Appendices A-B (the oracle)."""
+
+    backend = "lagrange"
+
+    def __init__(self, robot: Robot) -> None:
+        # imported here: sympy is slow to import and only this plant needs it
         from rmin_pin.dynamics import lagrange
 
-        object.__setattr__(self, "_lg", lagrange)
-        super().__init__(robot, "lagrange", 4 if robot.underactuated else 2)
+        super().__init__(robot)
+        self._lagrange = lagrange
 
-    def reduced(self, qg, dqg):
-        out = self._lg.reduced_dynamics(self.robot.params, qg, dqg)
-        return out.M, out.c
+    def reduced(self, qg, dqg) -> MassAndBias:
+        out = self._lagrange.reduced_dynamics(self.robot.params, qg, dqg)
+        return MassAndBias(out.M, out.c)
 
-    def velocity_map(self, qg):
+    def velocity_map(self, qg) -> np.ndarray:
         # lagrange's full coordinates are the tree order [q11, q12, q13, q21, ...]
-        return self._lg.velocity_map(self.robot.params, qg)
+        return self._lagrange.velocity_map(self.robot.params, qg)
 
-    def dependent(self, qg):
-        return self._lg.dependent_coordinates(self.robot.params, qg)
-
-
-def _pinocchio_module():
-    """:mod:`rmin_pin.dynamics.reduced` if it exists and has the reduced model, else None."""
-    try:
-        mod = importlib.import_module("rmin_pin.dynamics.reduced")
-    except ImportError:
-        return None
-    return mod if hasattr(mod, "reduced_dynamics") else None
+    def dependent(self, qg) -> np.ndarray:
+        return self._lagrange.dependent_coordinates(self.robot.params, qg)
 
 
-def dynamics_adapter(robot: Robot, backend: Backend = "auto") -> DynamicsAdapter:
-    """The reduced dynamics of ``robot`` from the chosen backend.
+#: The implementations by name.
+PLANTS: Mapping[str, type[Plant]] = MappingProxyType(
+    {PinocchioPlant.backend: PinocchioPlant, LagrangePlant.backend: LagrangePlant}
+)
 
-    Parameters
-    ----------
-    robot : Robot
-    backend : {"auto", "pinocchio", "lagrange"}
-        ``"auto"`` takes Pinocchio (:mod:`rmin_pin.dynamics.reduced`) when available.
+
+def make_plant(robot: Robot, backend: Backend = "pinocchio") -> Plant:
+    """The plant of ``robot`` from the implementation named ``backend``.
 
     Raises
     ------
     ValueError
-        Unknown backend, or ``"pinocchio"`` requested but unavailable.
+        Unknown backend.
     """
-    if backend not in ("auto", "pinocchio", "lagrange"):
-        raise ValueError(f"backend must be 'auto', 'pinocchio' or 'lagrange', got {backend!r}")
-    if backend in ("auto", "pinocchio"):
-        mod = _pinocchio_module()
-        adapter = None if mod is None else _pinocchio(robot, mod)
-        if adapter is not None:
-            return adapter
-        if backend == "pinocchio":
-            raise ValueError("the Pinocchio reduced dynamics is not available")
-    return _Lagrange(robot)
-
-
-class _Pinocchio(DynamicsAdapter):
-    def __init__(self, robot: Robot, mod) -> None:
-        object.__setattr__(self, "_mod", mod)
-        super().__init__(robot, "pinocchio", 4 if robot.underactuated else 2)
-
-    def reduced(self, qg, dqg):
-        out = self._mod.reduced_dynamics(self.robot, qg, dqg)
-        return out.M, out.c
-
-    def dependent(self, qg):
-        return self._mod.closure(self.robot, qg).qc
-
-    def velocity_map(self, qg):
-        return self._mod.reduced_dynamics(self.robot, qg, np.zeros(self.n_g)).S
-
-    def forward(self, qg, dqg, tau, friction=None):
-        rd = self._mod.reduced_dynamics(self.robot, qg, dqg)
-        if friction is None or not friction.active:
-            return rd.forward_dynamics(tau)
-        idx = friction.joint_indices(self.robot)
-        tree_force = np.zeros(rd.q.size)
-        tree_force[idx] = friction.torque(rd.dq[idx])
-        return rd.forward_dynamics(tau, tree_force)
-
-
-def _pinocchio(robot: Robot, mod) -> DynamicsAdapter | None:
-    if not hasattr(mod, "closure"):
-        return None
-    return _Pinocchio(robot, mod)
+    try:
+        cls = PLANTS[backend]
+    except KeyError:
+        raise ValueError(f"backend must be one of {sorted(PLANTS)}, got {backend!r}") from None
+    return cls(robot)

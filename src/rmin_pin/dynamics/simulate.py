@@ -1,14 +1,16 @@
 """Forward simulation of the reduced dynamic model (Eq. 19) under a torque law.
 
 The state is ``(qg, qg')`` (R-Min ``qg = [q11, q21, q12, q22]``, five-bar
-``qg = [q11, q21]``); its derivative comes from :mod:`rmin_pin.dynamics.reduced`,
+``qg = [q11, q21]``); its derivative comes from :mod:`rmin_pin.dynamics.model`,
 
     qg'' = M(qg)^{-1} ([tau; 0] + S^T Q_f(q') - c(qg, qg'))          (19)
 
 with ``tau = torque(t, state)`` on the motors and ``Q_f`` the optional friction of
-the passive joints (:class:`PassiveFriction`, off by default). Two integrators:
+the passive joints (:class:`rmin_pin.dynamics.friction.PassiveFriction`, off by
+default). Two integrators:
 
-* ``method="rk4"``: classical fixed-step Runge-Kutta of order 4, step ``dt``;
+* ``method="rk4"``: classical fixed-step Runge-Kutta of order 4, step ``dt``
+  (:func:`rmin_pin.dynamics.integrators.rk4_grid`);
 * ``method="adaptive"``: :func:`scipy.integrate.solve_ivp` (``DOP853`` by default,
   or ``RK45``...) with tolerances ``rtol``, ``atol``, sampled every ``dt``.
 
@@ -31,10 +33,13 @@ import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
 from rmin_pin.core.robot import Robot
-from rmin_pin.dynamics.reduced import ReducedModel, reduced_model
+from rmin_pin.dynamics.friction import PassiveFriction
+from rmin_pin.dynamics.integrators import rk4_grid
+from rmin_pin.dynamics.model import ReducedModel, reduced_model
+from rmin_pin.dynamics.validation import positive
 from rmin_pin.errors import ClosureError, ConvergenceError, SingularityError
 
-__all__ = ["State", "PassiveFriction", "Trajectory", "simulate"]
+__all__ = ["PassiveFriction", "State", "Trajectory", "simulate"]
 
 
 class State(NamedTuple):
@@ -45,71 +50,6 @@ class State(NamedTuple):
 
 
 TorqueLaw = Callable[[float, State], np.ndarray]
-
-
-@dataclass(frozen=True)
-class PassiveFriction:
-    """Viscous and smoothed Coulomb friction in the passive joints (off by default).
-
-    The friction torque of each passive joint ``k`` with relative rate ``q_k'`` is
-
-        tau_f,k = -(viscous * q_k' + coulomb * tanh(q_k' / smoothing))
-
-    (the Coulomb term is smoothed by ``tanh`` so the dynamics stays smooth for the
-    integrators). It enters Eq. (19) as the generalised force ``S^T tau_f``; its
-    power ``q'^T tau_f <= 0`` is accumulated in :attr:`Trajectory.friction_work`.
-    The paper notes (Sec. 4.1) that friction could be added to ``c`` following its
-    Ref. [34]; it gives no values, so the defaults are zero.
-
-    Attributes
-    ----------
-    viscous : float
-        Viscous coefficient [N m s/rad].
-    coulomb : float
-        Coulomb friction torque [N m].
-    smoothing : float
-        Velocity scale of the ``tanh`` smoothing [rad/s].
-    joints : tuple of str or None
-        Tree joints with friction; default the passive revolute joints of the legs,
-        ``(q12, q13, q22, q23)`` for R-Min and ``(q12, q22)`` for the five-bar. The
-        preload bar joints ``q4`` (rotation at A) and ``rho`` (rod sliding in the
-        sleeve) may be added by name.
-    """
-
-    viscous: float = 0.0  # [N m s/rad]
-    coulomb: float = 0.0  # [N m]
-    smoothing: float = 1e-2  # [rad/s]
-    joints: tuple[str, ...] | None = None
-
-    def __post_init__(self) -> None:
-        for name in ("viscous", "coulomb"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ValueError(f"PassiveFriction.{name} must be finite and >= 0, got {v}")
-        if not (math.isfinite(self.smoothing) and self.smoothing > 0.0):
-            raise ValueError(f"PassiveFriction.smoothing must be > 0, got {self.smoothing}")
-
-    @property
-    def active(self) -> bool:
-        return self.viscous > 0.0 or self.coulomb > 0.0
-
-    def joint_indices(self, robot: Robot) -> np.ndarray:
-        """Tree indices of the joints with friction (validated against ``robot``)."""
-        names = self.joints
-        if names is None:
-            names = ("q12", "q13", "q22", "q23") if robot.underactuated else ("q12", "q22")
-        unknown = [n for n in names if n not in robot.coordinate_names]
-        if unknown or any(n in ("q11", "q21") for n in names):
-            raise ValueError(
-                f"PassiveFriction.joints {list(names)}: {unknown or 'q11/q21'} not passive "
-                f"joints of {robot.name} (passive: "
-                f"{[n for n in robot.coordinate_names if n not in ('q11', 'q21')]})"
-            )
-        return np.array([robot.coordinate_names.index(n) for n in names])
-
-    def torque(self, rates: np.ndarray) -> np.ndarray:
-        """Friction torques for the joint rates ``rates`` [N m]."""
-        return -(self.viscous * rates + self.coulomb * np.tanh(rates / self.smoothing))
 
 
 @dataclass(frozen=True, eq=False)
@@ -190,16 +130,20 @@ class Trajectory:
 
 
 class _Rhs:
-    """Right-hand side of the augmented state ``y = [qg, qg', W_motor, W_friction]``."""
+    """Right-hand side of the augmented state ``y = [qg, qg', W_motor, W_friction]``.
 
-    def __init__(self, rm: ReducedModel, torque, friction: PassiveFriction | None) -> None:
+    After each call it holds what it computed there (``M``, ``q``, ``dq``, ``tau``,
+    ``ddqg``), recorded at the samples by :class:`_Recorder`.
+    """
+
+    def __init__(
+        self, robot: Robot, rm: ReducedModel, torque, friction: PassiveFriction | None
+    ) -> None:
         self.rm = rm
-        self.ng = ng = rm.ng
+        self.ng = rm.ng
         self.n_evaluations = 0
-        self._f = np.zeros(ng)
-        self._zero_tau = np.zeros(2)
         if torque is None:
-            self._const_tau, self._law = self._zero_tau, None
+            self._const_tau, self._law = np.zeros(2), None
         elif callable(torque):
             self._const_tau, self._law = None, torque
         else:
@@ -209,10 +153,10 @@ class _Rhs:
             self._const_tau, self._law = tau.copy(), None
         if friction is not None and friction.active:
             self._fric = friction
-            self._fric_idx = friction.joint_indices(rm.robot)
+            self._fric_idx = friction.joint_indices(robot)
         else:
             self._fric = None
-        self.last: tuple = ()
+        self.M = self.q = self.dq = self.tau = self.ddqg = np.empty(0)
 
     def _torque(self, t: float, y: np.ndarray) -> np.ndarray:
         if self._law is None:
@@ -230,7 +174,7 @@ class _Rhs:
         yl = y.tolist()
         dqg = yl[ng : 2 * ng]
         try:
-            M, c, S, q, dq, *_ = self.rm._core(yl[:ng], dqg)
+            M, c, S, q, dq, *_ = self.rm.evaluate(yl[:ng], dqg)
         except (ClosureError, SingularityError) as exc:
             raise type(exc)(f"{exc} (at t = {t:.6g} s)") from exc
         self.n_evaluations += 1
@@ -251,15 +195,8 @@ class _Rhs:
                 f"{yl[:ng]} (t = {t:.6g} s)"
             )
         out = np.array(dqg + ddqg.tolist() + [tau[0] * dqg[0] + tau[1] * dqg[1], p_fric])
-        self.last = (M, q, dq, tau, ddqg)
+        self.M, self.q, self.dq, self.tau, self.ddqg = M, q, dq, tau, ddqg
         return out
-
-
-def _check_positive(name: str, value: float) -> float:
-    v = float(value)
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-    return v
 
 
 def simulate(
@@ -327,8 +264,8 @@ def simulate(
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{name} must be finite, got {arr.tolist()}")
         y0[sl] = arr
-    t_final = _check_positive("t_final", t_final)
-    dt = _check_positive("dt", dt)
+    t_final = positive("t_final", t_final)
+    dt = positive("dt", dt)
     if method not in ("rk4", "adaptive"):
         raise ValueError(f"method must be 'rk4' or 'adaptive', got {method!r}")
     n_steps = max(1, math.ceil(t_final / dt - 1e-9))
@@ -336,18 +273,16 @@ def simulate(
         raise ValueError(f"t_final / dt = {t_final / dt:.3g} steps is too many")
     t = np.minimum(np.arange(n_steps + 1) * dt, t_final)
     t[-1] = t_final
-    rhs = _Rhs(rm, torque, friction)
-    n = t.size
-    Y = np.empty((n, y0.size))
-    rec = _Recorder(rm, n)
+    rhs = _Rhs(robot, rm, torque, friction)
+    rec = _Recorder(rm, rhs, t.size)
     start, cpu_start = time.perf_counter(), time.process_time()
     if method == "rk4":
-        _rk4(rhs, t, y0, Y, rec, progress)
+        Y = rk4_grid(rhs, t, y0, rec.record, progress)
         label = "rk4"
     else:
-        rtol = _check_positive("rtol", rtol)
-        atol = _check_positive("atol", atol)
-        _adaptive(rhs, t, y0, Y, rec, rtol, atol, ivp_method)
+        rtol = positive("rtol", rtol)
+        atol = positive("atol", atol)
+        Y = _adaptive(rhs, t, y0, rec, rtol, atol, ivp_method)
         label = f"adaptive:{ivp_method}"
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     return rec.trajectory(rm, label, t, Y, rhs.n_evaluations, wall, cpu)
@@ -356,21 +291,22 @@ def simulate(
 class _Recorder:
     """Per-sample buffers filled from the evaluation of the dynamics at that sample."""
 
-    def __init__(self, rm: ReducedModel, n: int) -> None:
+    def __init__(self, rm: ReducedModel, rhs: _Rhs, n: int) -> None:
         ng, nq = rm.ng, rm.nq
+        self.rhs = rhs
         self.M = np.empty((n, ng, ng))
         self.q = np.empty((n, nq))
         self.dq = np.empty((n, nq))
         self.tau = np.empty((n, 2))
         self.ddqg = np.empty((n, ng))
 
-    def record(self, i: int, rhs: _Rhs) -> None:
-        M, q, dq, tau, ddqg = rhs.last
-        self.M[i] = M
-        self.q[i] = q
-        self.dq[i] = dq
-        self.tau[i] = tau
-        self.ddqg[i] = ddqg
+    def record(self, i: int) -> None:
+        rhs = self.rhs
+        self.M[i] = rhs.M
+        self.q[i] = rhs.q
+        self.dq[i] = rhs.dq
+        self.tau[i] = rhs.tau
+        self.ddqg[i] = rhs.ddqg
 
     def trajectory(self, rm: ReducedModel, label, t, Y, n_eval, wall, cpu) -> Trajectory:
         ng = rm.ng
@@ -379,20 +315,11 @@ class _Recorder:
         model, data = rm.model, rm.data
         gravity = np.array([pin.computePotentialEnergy(model, data, q) for q in self.q])
         q = self.q
-        if rm.underactuated:
-            kt, l4, l0 = rm._spring
-            rho, q4 = q[:, 7], q[:, 6]
-            spring = 0.5 * kt * (l4 - rho - l0) ** 2
-            p = np.column_stack([rho * np.cos(q4), rho * np.sin(q4)])
-            qc = np.column_stack([q[:, 2], q[:, 5], p])
-        else:
+        if rm.spring is None:
             spring = np.zeros(t.size)
-            (l11, l12), _ = rm._lengths
-            a12 = q[:, 0] + q[:, 1]
-            px = -rm._b + l11 * np.cos(q[:, 0]) + l12 * np.cos(a12)
-            pz = l11 * np.sin(q[:, 0]) + l12 * np.sin(a12)
-            p = np.column_stack([px, pz])
-            qc = np.column_stack([q[:, 1], q[:, 3], p])
+        else:
+            spring = rm.spring.energy(q[:, rm.rho_index])
+        p = rm.loop.end_effector(q)
         return Trajectory(
             robot=rm.name,
             method=label,
@@ -403,7 +330,7 @@ class _Recorder:
             tau=self.tau,
             q=q,
             dq=self.dq,
-            qc=qc,
+            qc=rm.loop.dependent(q, p),
             p=p,
             kinetic=kinetic,
             gravity=gravity,
@@ -416,33 +343,7 @@ class _Recorder:
         )
 
 
-def _rk4(rhs: _Rhs, t: np.ndarray, y0: np.ndarray, Y: np.ndarray, rec: _Recorder, progress):
-    """Classical RK4 on the grid ``t``; the k1 evaluation records each sample."""
-    from tqdm import tqdm
-
-    y = y0.copy()
-    n = t.size
-    with tqdm(total=n - 1, desc="rk4", unit="step", disable=not progress, mininterval=0.5) as bar:
-        for i in range(n - 1):
-            ti = float(t[i])
-            h = float(t[i + 1]) - ti
-            Y[i] = y
-            k1 = rhs(ti, y)
-            rec.record(i, rhs)
-            hh = 0.5 * h
-            k2 = rhs(ti + hh, y + hh * k1)
-            k3 = rhs(ti + hh, y + hh * k2)
-            k4 = rhs(ti + h, y + h * k3)
-            y = y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-            if progress and (i + 1) % 500 == 0:
-                bar.update(500)
-        bar.update((n - 1) - bar.n)
-    Y[n - 1] = y
-    rhs(float(t[-1]), y)
-    rec.record(n - 1, rhs)
-
-
-def _adaptive(rhs: _Rhs, t, y0, Y, rec: _Recorder, rtol, atol, ivp_method: str) -> None:
+def _adaptive(rhs: _Rhs, t, y0, rec: _Recorder, rtol, atol, ivp_method: str) -> np.ndarray:
     """scipy ``solve_ivp`` sampled on ``t``; each sample is then evaluated and recorded."""
     from scipy.integrate import solve_ivp
 
@@ -459,7 +360,8 @@ def _adaptive(rhs: _Rhs, t, y0, Y, rec: _Recorder, rtol, atol, ivp_method: str) 
             f"{rhs.rm.name}: solve_ivp ({ivp_method}) failed at t = {sol.t[-1]:.6g} s: "
             f"{sol.message}"
         )
-    Y[:] = sol.y.T
+    Y = np.ascontiguousarray(sol.y.T)
     for i, ti in enumerate(t):
         rhs(float(ti), Y[i])
-        rec.record(i, rhs)
+        rec.record(i)
+    return Y

@@ -9,6 +9,7 @@ import numpy as np
 from rmin_pin.core.robot import load
 from rmin_pin.dynamics import reduced as dyn
 from rmin_pin.dynamics.reduced import reduced_dynamics
+from rmin_pin.dynamics.structure import mechanism_structure
 from rmin_pin.report.builder import ReportSettings, Section, section
 from rmin_pin.statics.equilibrium import forward_geometrico_static
 
@@ -58,7 +59,7 @@ def dynamics_section(out: Path, settings: ReportSettings) -> Section:
         deq = 0.0
         for qa in ([-2.2532, -0.8884], [-2.0, -1.1], [-2.4, -0.7]):
             eq = forward_geometrico_static(robot, qa)
-            qg = np.array([*eq.qa, eq.qd[0], eq.qd[2]]) if robot.underactuated else eq.qa
+            qg = mechanism_structure(robot).generalized_from_statics(eq.qa, eq.qd)
             a = reduced_dynamics(robot, qg, np.zeros(qg.size))
             deq = max(deq, np.abs(a.forward_dynamics(eq.motor_torques)).max())
         rows.append(

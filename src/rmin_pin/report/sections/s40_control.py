@@ -8,20 +8,12 @@ from rmin_pin.control.computed_torque import ComputedTorqueController, ComputedT
 from rmin_pin.control.tracking import track
 from rmin_pin.control.trajectory import REFERENCE_HEIGHT, motor_reference, reference_move
 from rmin_pin.core.robot import load
+from rmin_pin.dynamics.friction import PassiveFriction
 from rmin_pin.report.builder import ReportSettings, Section, section
 from rmin_pin.viz.plots_control import plot_reference, plot_tracking
 
 _LABELS = {"rmin": "R-Min", "rmin_plus": "R-Min+", "fivebar": "five-bar"}
 _ASSUMED_VISCOUS = 0.05  # [N m s/rad], sensitivity only: the paper gives no friction value
-
-
-def _passive_friction():
-    """:class:`rmin_pin.dynamics.simulate.PassiveFriction` if the simulation module is there."""
-    try:
-        from rmin_pin.dynamics.simulate import PassiveFriction
-    except ImportError:
-        return None
-    return PassiveFriction
 
 
 def _row(label: str, s: dict) -> str:
@@ -55,8 +47,7 @@ def control_section(out: Path, settings: ReportSettings) -> Section:
         res = track(robot, ref, t_before=t_before, t_after=t_after, substeps=substeps)
         results.append(res)
         rows.append(_row(_LABELS[name], res.summary()))
-    friction_model = _passive_friction()
-    if not quick and friction_model is not None:
+    if not quick:
         robot, ref = load("rmin"), refs["rmin"]
         res = track(
             robot,
@@ -65,7 +56,7 @@ def control_section(out: Path, settings: ReportSettings) -> Section:
             t_before=t_before,
             t_after=t_after,
             substeps=substeps,
-            friction=friction_model(viscous=_ASSUMED_VISCOUS),
+            friction=PassiveFriction(viscous=_ASSUMED_VISCOUS),
         )
         rows.append(
             _row(

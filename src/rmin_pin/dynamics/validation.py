@@ -1,0 +1,51 @@
+"""Argument checks at the public edge of the dynamics layer (shapes, finiteness).
+
+Checked once where a user's value enters (``reduced_dynamics``, ``simulate``...); the
+evaluators behind them take validated lists of floats.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+import numpy as np
+
+__all__ = ["finite_vector", "format_vector", "positive"]
+
+
+def finite_vector(name: str, value: object, n: int) -> list[float]:
+    """``value`` as a list of ``n`` finite floats (a list: the fast path works on floats).
+
+    Raises
+    ------
+    ValueError
+        Wrong shape, or a NaN or infinite entry (the message names ``name``).
+    """
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {arr.shape}")
+    out = arr.tolist()
+    for v in out:
+        if not math.isfinite(v):
+            raise ValueError(f"{name} must be finite, got {out}")
+    return out
+
+
+def format_vector(values: Iterable[float]) -> str:
+    """``[v1, v2, ...]`` with 6 significant digits, for error messages."""
+    return "[" + ", ".join(f"{v:.6g}" for v in values) + "]"
+
+
+def positive(name: str, value: float) -> float:
+    """``value`` as a float, checked finite and > 0.
+
+    Raises
+    ------
+    ValueError
+        If it is not.
+    """
+    v = float(value)
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    return v
