@@ -7,15 +7,19 @@ finite differences of the closure, and the geometrico-static model (rmin_pin.sta
 
 from __future__ import annotations
 
+import gc
 import math
+import weakref
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+import rmin_pin
 from rmin_pin import forward_geometrico_static, reduced_dynamics
 from rmin_pin.dynamics import lagrange as lg
 from rmin_pin.dynamics import reduced as dyn
+from rmin_pin.dynamics.structure import STRUCTURES, mechanism_structure
 from rmin_pin.errors import ClosureError, SingularityError
 
 QG_RMIN = np.array([-2.2532, -0.8884, 1.55, -1.55])
@@ -355,3 +359,41 @@ def test_type2_singularity_raises(fivebar):
     with pytest.raises(SingularityError, match="qg ="):
         dyn.reduced_dynamics(fivebar, qg, np.zeros(2))
 
+
+# ------------------------------------------------- structure, evaluators
+
+
+def test_structure_maps_statics_coordinates_to_qg(robot):
+    """qg built from an equilibrium of the statics (by coordinate names) closes on the
+    same configuration (Pinocchio tree)."""
+    structure = mechanism_structure(robot)
+    assert structure.tree == tuple(robot.coordinate_names)
+    assert structure is STRUCTURES[structure.kind]
+    eq = forward_geometrico_static(robot, [-2.2, -0.9])
+    qg = structure.generalized_from_statics(eq.qa, eq.qd)
+    assert qg.size == structure.n_generalized == len(dyn.generalized_coordinate_names(robot))
+    np.testing.assert_allclose(dyn.closure(robot, qg).q, eq.q, atol=1e-10)
+
+
+def test_loop_end_effector_matches_pinocchio(robot, states):
+    loop = dyn.reduced_model(robot).loop
+    q = np.array([dyn.closure(robot, qg).q for qg, _ in states[:10]])
+    p = loop.end_effector(q)
+    np.testing.assert_allclose(p, [robot.point("P", qi) for qi in q], atol=1e-13)
+    qc = loop.dependent(q, p)
+    np.testing.assert_allclose(qc, [dyn.closure(robot, qg).qc for qg, _ in states[:10]])
+
+
+def test_reduced_model_is_owned_by_the_dynamics_layer():
+    """One evaluator per robot, kept while the robot lives and dropped with it."""
+    robot = rmin_pin.load("fivebar")
+    rm = dyn.reduced_model(robot)
+    assert dyn.reduced_model(robot) is rm
+    assert rm.robot is robot
+    assert dyn.reduced_model(rmin_pin.load("fivebar")) is not rm
+    gone = weakref.ref(robot)
+    del robot
+    gc.collect()
+    assert gone() is None
+    with pytest.raises(ReferenceError, match="fivebar"):
+        _ = rm.robot

@@ -12,6 +12,7 @@ from scipy.integrate import solve_ivp
 from sympy.simplify.fu import TR8
 
 from rmin_pin.dynamics import lagrange as lg
+from rmin_pin.dynamics.structure import STRUCTURES
 from rmin_pin.errors import ClosureError
 from rmin_pin.robots.parameters import GRAVITY, robot_parameters
 
@@ -23,6 +24,12 @@ PERTURBATION = 0.15  # [rad]
 @pytest.fixture(scope="module", params=["rmin", "rmin_plus", "fivebar"])
 def robot(request):
     return robot_parameters(request.param)
+
+
+def _generalized_index(kind: str) -> list[int]:
+    """Positions of qg in the tree coordinates, from the Pinocchio side's structure table."""
+    structure = STRUCTURES[kind]
+    return [structure.tree.index(name) for name in structure.generalized]
 
 
 def _nominal(params):
@@ -202,7 +209,7 @@ def test_closure_satisfies_constraints(robot):
     for qg, _ in random_states(robot, 20, seed=3):
         q = lg.closure(robot, qg)
         assert np.max(np.abs(lg.constraints(robot, q))) < 1e-12
-        np.testing.assert_array_equal(q[list(lg._G_IDX[lg.model_kind(robot)])], qg)
+        np.testing.assert_array_equal(q[_generalized_index(lg.model_kind(robot))], qg)
 
 
 def test_closure_error_names_qg(robot):
@@ -233,7 +240,7 @@ def test_velocity_map(robot):
             @ dqg
         )
         np.testing.assert_allclose(sdot, fd_dot, atol=1e-6)
-        assert np.all(sdot[list(lg._G_IDX[kind])] == 0)
+        assert np.all(sdot[_generalized_index(kind)] == 0)
 
 
 # --------------------------------------------------------------------- dynamics

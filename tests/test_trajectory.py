@@ -21,6 +21,7 @@ from rmin_pin.control.trajectory import (
     reference_move,
 )
 from rmin_pin.errors import WorkspaceError
+from rmin_pin.statics.kinematostatics import inverse_kinemato_static
 
 DT = 2.5e-3  # [s], coarse sampling keeps the tests fast
 
@@ -132,11 +133,10 @@ def test_motor_reference_starts_and_ends_at_rest(reference):
 
 def test_sensitivity_equals_inverse_kinemato_static_model(robot, reference):
     """d(qa, qd)/dp from the KKT system equals Eq. (10) of the kinemato-static module."""
-    ks = pytest.importorskip("rmin_pin.statics.kinematostatics")
     eq = inverse_geometrico_static(robot, reference.p[60])
     D = quasi_static_jacobian(robot, eq)
     for p_dot in (np.array([1.0, 0.0]), np.array([0.3, -0.7])):
-        v = ks.inverse_kinemato_static(robot, eq, p_dot)
+        v = inverse_kinemato_static(robot, eq, p_dot)
         np.testing.assert_allclose(D[0:2] @ p_dot, v.qa_dot, rtol=1e-8, atol=1e-10)
         np.testing.assert_allclose(D[2 : 2 + robot.nd] @ p_dot, v.qd_dot, rtol=1e-8, atol=1e-10)
 
