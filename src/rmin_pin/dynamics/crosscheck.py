@@ -24,14 +24,6 @@ __all__ = ["constraint_dynamics", "reduced_dynamics_reference"]
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-def _closure_frame_pairs(robot: Robot) -> list[tuple[int, int]]:
-    """Pinocchio frame ids ``(frame1, frame2)`` of each closure of the sidecar."""
-    return [
-        (robot.model.getFrameId(c["frame1"]), robot.model.getFrameId(c["frame2"]))
-        for c in robot.sidecar["closures"]
-    ]
-
-
 def reduced_dynamics_reference(robot: Robot, qg, dqg) -> ReducedDynamics:
     """The reduced model of Eq. (19) from Pinocchio's frames and dense algebra (slow).
 
@@ -51,7 +43,7 @@ def reduced_dynamics_reference(robot: Robot, qg, dqg) -> ReducedDynamics:
     qg_l = finite_vector("qg", qg, rm.ng)
     dqg_a = np.array(finite_vector("dqg", dqg, rm.ng))
     model, data = rm.model, rm.data
-    q = np.array(rm.loop.regular_geometry(qg_l).q)
+    q = np.array(rm.loop.regular_geometry(qg_l).q)  # the closure: shared with the fast path
     J = robot.closure_jacobian(q)
     jd_inv = np.linalg.inv(J[:, rm.d_idx])
     S = np.zeros((rm.nq, rm.ng))
@@ -60,7 +52,7 @@ def reduced_dynamics_reference(robot: Robot, qg, dqg) -> ReducedDynamics:
     dq = S @ dqg_a
     pin.forwardKinematics(model, data, q, dq, np.zeros(rm.nq))
     gamma = []
-    for i, j in _closure_frame_pairs(robot):
+    for i, j in rm.closure_frames:
         ai = pin.getFrameClassicalAcceleration(model, data, i, _LWA).linear
         aj = pin.getFrameClassicalAcceleration(model, data, j, _LWA).linear
         gamma += [ai[0] - aj[0], ai[2] - aj[2]]

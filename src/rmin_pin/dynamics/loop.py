@@ -25,6 +25,7 @@ a microsecond, a tenth of the evaluation.
 
 from __future__ import annotations
 
+import abc
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -119,7 +120,7 @@ class LoopGeometry(NamedTuple):
     cross: float
 
 
-class PlanarLoop:
+class PlanarLoop(abc.ABC):
     """Closed-form closure of one robot (base class of :data:`LOOP_CLOSURES`).
 
     Parameters
@@ -143,10 +144,11 @@ class PlanarLoop:
         self._qc_angles = [tree.index(n) for n in structure.dependent[:2]]
 
     # ---------------------------------------------------- per mechanism
+    @abc.abstractmethod
     def _positions(self, qg: list[float]) -> tuple:
         """The fields of :class:`LoopGeometry` at ``qg``, as a plain tuple (fast path)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def kinematics(self, qg: list[float], dqg: list[float]) -> tuple:
         """Positions, rates, drift and velocity map at a validated state (fast path).
 
@@ -168,19 +170,18 @@ class PlanarLoop:
         ------
         ClosureError, SingularityError
         """
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def jacobian(self, geo: tuple) -> np.ndarray:
         """Planar closure Jacobian (x, z rows of frame1 - frame2, tree coordinates).
 
         ``geo`` is a :class:`LoopGeometry` (or its fields in order, as
         :meth:`kinematics` gives them).
         """
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def end_effector(self, q: np.ndarray) -> np.ndarray:
         """P = (x, z) [m] of tree configurations ``q`` (N, nq), shape (N, 2)."""
-        raise NotImplementedError
 
     def polar(self, q: list[float]) -> tuple[float | None, float | None]:
         """``(q4, rho)`` of the preload bar, ``(None, None)`` without one."""

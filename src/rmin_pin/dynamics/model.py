@@ -70,7 +70,7 @@ class PreloadSpring(NamedTuple):
 
 
 class ReducedTerms(NamedTuple):
-    """Terms of Eq. (19) at one state, as computed (:meth:`ReducedModel.evaluate`)."""
+    """Terms of Eq. (19) at one state, as computed (:meth:`ReducedModel.terms`)."""
 
     M: np.ndarray  #: ``S^T M_t S`` [kg m^2]
     c: np.ndarray  #: ``S^T (h_t + M_t S' qg')`` [N m]
@@ -258,6 +258,8 @@ class ReducedModel:
         Sizes of the tree, of ``qg`` and of the dependent tree coordinates.
     spring : PreloadSpring or None
         The preload spring (R-Min), acting on the tree coordinate ``rho_index``.
+    closure_frames : tuple of (int, int)
+        Pinocchio frame ids ``(frame1, frame2)`` of each closure of the sidecar.
     """
 
     def __init__(self, robot: Robot) -> None:
@@ -278,6 +280,10 @@ class ReducedModel:
             bar = robot.params.preload
             self.spring = PreloadSpring(bar.spring.kt, bar.rod.length, bar.spring.free_length)
             self.rho_index = structure.tree.index("rho")
+        self.closure_frames = tuple(
+            (robot.model.getFrameId(c["frame1"]), robot.model.getFrameId(c["frame2"]))
+            for c in robot.sidecar["closures"]
+        )
         self._kinematics = self.loop.kinematics
 
     @property
@@ -298,19 +304,23 @@ class ReducedModel:
         """Closure at position level; see :func:`closure`."""
         return self.loop.closure(qg)
 
-    def evaluate(self, qg: list[float], dqg: list[float]) -> ReducedTerms:
+    def terms(self, qg: list[float], dqg: list[float]) -> ReducedTerms:
         """The terms of Eq. (19) at a state given as lists of floats (not checked).
 
-        The fast path of the simulations; :meth:`reduced_dynamics` checks its input.
+        :meth:`reduced_dynamics` checks its input and gives the full model.
 
         Raises
         ------
         ClosureError, SingularityError
         """
-        return ReducedTerms._make(self._terms(qg, dqg))
+        return ReducedTerms._make(self.evaluate(qg, dqg))
 
-    def _terms(self, qg: list[float], dqg: list[float]) -> tuple:
-        """The fields of :class:`ReducedTerms` as a plain tuple (see :meth:`evaluate`)."""
+    def evaluate(self, qg: list[float], dqg: list[float]) -> tuple:
+        """:meth:`terms` as a plain tuple, its fields in order: the fast path of simulations.
+
+        ``M, c, S, q, dq, sdot_dqg, mass_matrix_tree, bias_tree, geometry`` (a record
+        costs a few tenths of a microsecond, a few percent of the evaluation).
+        """
         q_l, dq_l, sd_l, S_l, geo = self._kinematics(qg, dqg)
         model, data, nq = self.model, self.data, self.nq
         buf = np.array(q_l + dq_l + sd_l + S_l)  # one allocation, four views
@@ -330,7 +340,7 @@ class ReducedModel:
         """Reduced model at ``(qg, dqg)``; see :func:`reduced_dynamics`."""
         qg_l = finite_vector("qg", qg, self.ng)
         dqg_l = finite_vector("dqg", dqg, self.ng)
-        M, c, S, q, dq, sdot, Mt, bias, geo = self._terms(qg_l, dqg_l)
+        M, c, S, q, dq, sdot, Mt, bias, geo = self.evaluate(qg_l, dqg_l)
         return ReducedDynamics(
             robot=self.name,
             qg=np.array(qg_l),

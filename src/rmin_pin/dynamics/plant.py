@@ -109,7 +109,7 @@ class Plant(abc.ABC):
 
 
 class PinocchioPlant(Plant):
-    """The reduced model on Pinocchio (:meth:`rmin_pin.dynamics.model.ReducedModel.evaluate`)."""
+    """The reduced model on Pinocchio (:meth:`rmin_pin.dynamics.model.ReducedModel.terms`)."""
 
     backend = "pinocchio"
 
@@ -119,7 +119,7 @@ class PinocchioPlant(Plant):
 
     def _terms(self, qg, dqg) -> ReducedTerms:
         n = self.n_g
-        return self._model.evaluate(finite_vector("qg", qg, n), finite_vector("dqg", dqg, n))
+        return self._model.terms(finite_vector("qg", qg, n), finite_vector("dqg", dqg, n))
 
     def reduced(self, qg, dqg) -> MassAndBias:
         terms = self._terms(qg, dqg)

@@ -50,7 +50,7 @@ def free_equilibrium(robot: Robot, guess=None, tol: float = 1e-10) -> np.ndarray
     zero = [0.0] * rm.ng
 
     def residual(qg: np.ndarray) -> np.ndarray:
-        return rm.evaluate(qg.tolist(), zero).c
+        return rm.terms(qg.tolist(), zero).c
 
     sol = root(residual, x0, tol=1e-14)
     res = float(np.abs(residual(sol.x)).max())
