@@ -522,33 +522,16 @@ def test_package_has_no_import_cycle(package):
     assert not failures, "\n".join(failures)
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="private cross-imports being removed: rmin_pin.statics.equilibrium and "
-    "rmin_pin.statics.kinematostatics import check_vector from rmin_pin.core.robot; "
-    "rmin_pin.viz.plots_impact imports _Geometry from rmin_pin.impact.scenario (lazy)",
-)
 def test_package_imports_no_private_name_across_subpackages(package):
     failures = private_imports(package)
     assert not failures, "\n".join(failures)
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="modules being split: rmin_pin.dynamics.reduced (837 lines), rmin_pin.impact.ifmd "
-    "(631), rmin_pin.impact.scenario (1096), rmin_pin.statics.equilibrium (767)",
-)
 def test_package_modules_are_at_most_600_lines(package):
     failures = long_modules(package)
     assert not failures, "\n".join(failures)
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="upward imports: rmin_pin.robots.configurations imports rmin_pin.core.robot.Robot "
-    "(TYPE_CHECKING, robots below core); rmin_pin.impact.scenario imports lagrange from the "
-    "facade rmin_pin (lazy, a stale name: the module is rmin_pin.dynamics.lagrange)",
-)
 def test_package_imports_only_down_the_layers(package):
     failures = upward_imports(package)
     assert not failures, "\n".join(failures)

@@ -26,7 +26,8 @@ from rmin_pin.control.computed_torque import (
 )
 from rmin_pin.control.tracking import TrackingResult, track
 from rmin_pin.control.trajectory import MotorReference, QuinticLaw, motor_reference, reference_move
-from rmin_pin.core.robot import PointForce, Robot, load, load_files
+from rmin_pin.core.loading import load, load_files
+from rmin_pin.core.robot import PointForce, Robot
 from rmin_pin.dynamics.reduced import (
     ReducedDynamics,
     closure,

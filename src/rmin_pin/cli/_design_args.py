@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from rmin_pin.core.robot import Robot, load
+from rmin_pin.core.loading import load
+from rmin_pin.core.robot import Robot
 from rmin_pin.robots.keys import parse_override
 from rmin_pin.robots.registry import ROBOT_NAMES, design_of
 

@@ -17,7 +17,7 @@ import json
 import numpy as np
 
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
-from rmin_pin.core.robot import load
+from rmin_pin.core.loading import load
 from rmin_pin.robots.epr import write_epr_files
 from rmin_pin.robots.mjcf import Keyframe, write_mjcf
 from rmin_pin.statics.equilibrium import forward_geometrico_static

@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from rmin_pin.core.robot import load
+    from rmin_pin.core.loading import load
     from rmin_pin.dynamics.friction import PassiveFriction
     from rmin_pin.dynamics.simulate import simulate
     from rmin_pin.dynamics.states import free_equilibrium

@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         motor_reference,
         reference_move,
     )
-    from rmin_pin.core.robot import load
+    from rmin_pin.core.loading import load
     from rmin_pin.viz.plots_control import plot_reference, plot_tracking
 
     friction = None

@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from rmin_pin.core.robot import load
+from rmin_pin.core.loading import load
 from rmin_pin.robots.registry import ROBOT_NAMES
 from rmin_pin.statics.equilibrium import forward_geometrico_static, inverse_geometrico_static
 

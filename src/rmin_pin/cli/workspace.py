@@ -78,7 +78,7 @@ def _check(args: argparse.Namespace, robots) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rmin_pin.core.robot import load
+    from rmin_pin.core.loading import load
     from rmin_pin.statics.workspace import compute_workspace
     from rmin_pin.viz.plots_workspace import (
         plot_boundary_decomposition,

@@ -18,32 +18,21 @@ added by hand.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+from rmin_pin.core.checks import check_vector
 from rmin_pin.core.geometry import polar_chain_rule, polar_coordinates
 from rmin_pin.core.layout import TreeLayout
-from rmin_pin.core.urdf_import import check_model, design_from_model
-from rmin_pin.errors import DesignMismatchError, ModelError
+from rmin_pin.core.urdf_import import check_model
+from rmin_pin.errors import ModelError
 from rmin_pin.robots.parameters import GRAVITY, RobotParameters
-from rmin_pin.robots.registry import DesignLike, design_of
 from rmin_pin.robots.urdf import closure_sidecar, urdf_string
 
-__all__ = [
-    "Robot",
-    "LagrangianTerms",
-    "PointForce",
-    "as_robot",
-    "load",
-    "load_files",
-    "check_vector",
-    "require_design",
-]
+__all__ = ["Robot", "LagrangianTerms", "PointForce"]
 
 _XZ = (0, 2)  # rows of the planar plane in a 3-D vector
 
@@ -80,26 +69,6 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.array(
         [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
     )
-
-
-def check_vector(name: str, value, size: int) -> np.ndarray:
-    """``value`` as a float array of shape (size,), or ValueError naming ``name``.
-
-    Only real numbers are accepted: complex, boolean, string or object entries are
-    refused rather than cast (a silent cast would drop an imaginary part or read
-    ``"1.0"`` as a number).
-    """
-    arr = np.asarray(value)
-    if arr.dtype.kind not in "fiu":
-        raise ValueError(
-            f"{name} must hold real numbers, got {arr.dtype.name} values {arr.tolist()!r}"
-        )
-    arr = arr.astype(float, copy=False)
-    if arr.shape != (size,):
-        raise ValueError(f"{name} must have shape ({size},), got {arr.shape}")
-    if not all(map(math.isfinite, arr.tolist())):
-        raise ValueError(f"{name} must be finite, got {arr}")
-    return arr
 
 
 class Robot:
@@ -177,8 +146,6 @@ class Robot:
         k = self.n_per_leg
         leg1 = [self._jid[f"q1{j}"] - 1 for j in range(1, k + 1)]
         leg2 = [self._jid[f"q2{j}"] - 1 for j in range(1, k + 1)]
-        self._tree_of_qa = np.array([leg1[0], leg2[0]])
-        self._tree_of_qd = np.array(leg1[1:] + leg2[1:])
         self._tree_legs = np.array(leg1 + leg2)
         self._x_of_tree_legs = np.array(
             [0] + list(range(2, 2 + k - 1)) + [1] + list(range(2 + k - 1, 2 + 2 * (k - 1)))
@@ -189,8 +156,6 @@ class Robot:
         ]
         self._points = self._build_points()
         self._tip_offset_t = [tuple(o.tolist()) for o in self._tip_offset]
-        self._tip_offset_x = tuple(o[0] for o in self._tip_offset_t)
-        self._planar_tips = all(o[1] == 0.0 and o[2] == 0.0 for o in self._tip_offset_t)
         self._support = {}
         for jid in range(self.model.njoints):
             mask = np.zeros(self.model.nv)
@@ -203,7 +168,6 @@ class Robot:
         self._m_legs = 2 * k
         if sorted(self._tree_legs.tolist()) != list(range(self._m_legs)):
             raise ModelError("the URDF must list the two legs' joints before the preload bar")
-        self._tip_masks = self._support_masks[self._tip_joint]
         self._jac_t_template = np.zeros((4, self.n))
         self._jac_t_template[0::2, self._m_legs] = -1.0
         self._jac_t_template[1::2, self._m_legs + 1] = -1.0
@@ -212,8 +176,6 @@ class Robot:
             [self._x_of_tree_legs[np.argsort(self._tree_legs)], [self.n - 2, self.n - 1]]
         )
         self._t_of_x = np.argsort(self._x_of_t)
-        self._ix_t_of_x = np.ix_(self._t_of_x, self._t_of_x)
-        self._ix_x_of_t = np.ix_(self._x_of_t, self._x_of_t)
         if params.preload is not None:
             sp = params.preload
             self._spring_constants = (sp.spring.kt, sp.rod.length, sp.spring.free_length)
@@ -597,119 +559,3 @@ class Robot:
     def __reduce__(self):
         # Pinocchio's RigidConstraintModel does not pickle: a robot travels as its design
         return (Robot, (self.params,))
-
-
-def load(design: DesignLike | Robot = "rmin", **overrides: object) -> Robot:
-    """Load a robot from a built-in name, a design file or a design, with overrides.
-
-    Parameters
-    ----------
-    design : str, pathlib.Path, RobotParameters or Robot
-        ``"rmin"``, ``"rmin_plus"``, ``"fivebar"``, the path of a design file
-        (``.toml``, :mod:`rmin_pin.robots.design_file`), a design, or a robot (its
-        design is taken).
-    **overrides
-        Dotted design keys (see :mod:`rmin_pin.robots.keys`), passed as a dict:
-        ``load("rmin", **{"spring.stiffness": 200.0})``; ``__`` may stand for the dot
-        (``spring__stiffness=200.0``).
-
-    Raises
-    ------
-    ModelError
-        An unknown name or an unreadable design file.
-    ParameterError
-        An unknown key or a value that is not physical.
-    """
-    if isinstance(design, Robot):
-        if not overrides:
-            return design
-        design = design.params
-    keys = {k.replace("__", "."): v for k, v in overrides.items()}
-    return Robot(design_of(design, keys))
-
-
-def load_files(urdf_path: str | Path, sidecar_path: str | Path | None = None) -> Robot:
-    """Load a robot from a URDF file and its ``.closures.json`` sidecar.
-
-    The masses, inertias, centres of mass and joint placements are read from the URDF
-    (through Pinocchio), the rest from the sidecar, every field of which is read
-    (:mod:`rmin_pin.core.urdf_import`). The file is also parsed with yourdfpy, whose
-    errors name what is malformed.
-
-    Raises
-    ------
-    ModelError
-        A missing or malformed file, a URDF that is not of the R-Min family, or a
-        sidecar that contradicts the URDF.
-    ParameterError
-        A value that is not physical (e.g. a negative mass in the URDF).
-    """
-    urdf_path = Path(urdf_path)
-    if sidecar_path is None:
-        sidecar_path = urdf_path.with_suffix(".closures.json")
-    try:
-        urdf = urdf_path.read_text()
-        sidecar = json.loads(Path(sidecar_path).read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ModelError(f"cannot read robot files {urdf_path}, {sidecar_path}: {exc}") from exc
-    if isinstance(sidecar, dict) and sidecar.get("urdf") not in (None, urdf_path.name):
-        raise ModelError(
-            f"sidecar {sidecar_path} is for {sidecar.get('urdf')!r}, not {urdf_path.name!r}"
-        )
-    _parse_with_yourdfpy(urdf_path)
-    try:
-        model = pin.buildModelFromXML(urdf)
-    except Exception as exc:  # pinocchio raises ValueError/RuntimeError
-        raise ModelError(f"cannot build a Pinocchio model from {urdf_path}: {exc}") from exc
-    design = design_from_model(model, urdf, sidecar)
-    return Robot(design, urdf, sidecar)
-
-
-def _parse_with_yourdfpy(path: Path) -> None:
-    """Parse a URDF file with yourdfpy (imported here only: it is slow to import)."""
-    import yourdfpy
-
-    try:
-        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
-    except Exception as exc:  # yourdfpy raises lxml and its own errors
-        raise ModelError(f"malformed URDF {path}: {exc}") from exc
-    if not urdf.validate():
-        raise ModelError(f"invalid URDF {path}: {'; '.join(map(str, urdf.errors))}")
-
-
-def as_robot(robot: Robot | RobotParameters | str) -> Robot:
-    """A :class:`Robot` from a robot, a design (:class:`RobotParameters`), a built-in
-    name or a design file.
-
-    The one conversion every function that accepts "a robot or a design or a name"
-    uses, so that each of them takes all of these.
-    """
-    if isinstance(robot, Robot):
-        return robot
-    if isinstance(robot, RobotParameters | str | Path):
-        return load(robot)
-    raise TypeError(f"expected a Robot, a design or a robot name, got {type(robot).__name__}")
-
-
-def require_design(robot: Robot, design_hash: str, name: str, what: str = "a result") -> None:
-    """Refuse a result computed for another design than ``robot``'s.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot the result is given to.
-    design_hash, name : str
-        The design hash and name the result carries.
-    what : str
-        What the result is, for the message (``"an equilibrium"``...).
-
-    Raises
-    ------
-    DesignMismatchError
-        Naming both designs and their hashes.
-    """
-    if design_hash != robot.design_hash:
-        raise DesignMismatchError(
-            f"{what} of design {name!r} ({design_hash[:8] or 'no hash'}) given to a robot of "
-            f"design {robot.name!r} ({robot.design_hash[:8]})"
-        )

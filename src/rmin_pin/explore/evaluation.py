@@ -15,7 +15,7 @@ import time
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
-from rmin_pin.core.robot import load
+from rmin_pin.core.loading import load
 from rmin_pin.explore.metrics import (
     check_configuration,
     impact_metric,

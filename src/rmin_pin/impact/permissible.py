@@ -185,7 +185,7 @@ def annex_a_estimate(scenario: ImpactScenario) -> dict:
     motors free) and the IFMD's ``mp``, ``k = kh`` (and, for reference, the body
     model of Annex A).
     """
-    from rmin_pin.core.robot import as_robot
+    from rmin_pin.core.loading import as_robot
     from rmin_pin.robots.configurations import contact_point
     from rmin_pin.safety.effective_mass import effective_mass
     from rmin_pin.safety.iso15066 import BodyRegion, paper_setting, transient_contact

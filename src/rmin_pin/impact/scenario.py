@@ -43,7 +43,8 @@ from typing import Literal
 
 import numpy as np
 
-from rmin_pin.core.robot import Robot, as_robot
+from rmin_pin.core.loading import as_robot
+from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.reduced import generalized_coordinate_names
 from rmin_pin.errors import ConvergenceError, ImpactSetupError, NoEquilibriumError, WorkspaceError
 from rmin_pin.impact.approach import Approach, ApproachSettings, calibrate_approach

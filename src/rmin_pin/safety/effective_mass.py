@@ -32,7 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rmin_pin.core.robot import Robot, require_design
+from rmin_pin.core.checks import require_design
+from rmin_pin.core.robot import Robot
 from rmin_pin.errors import SingularityError
 from rmin_pin.safety.stiffness import _reduced_mass_matrix, direction, generalized_coordinates
 from rmin_pin.statics.equilibrium import Equilibrium, inverse_geometrico_static

@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg.lapack import dgesv
 
-from rmin_pin.core.robot import PointForce, Robot, check_vector, require_design
+from rmin_pin.core.checks import check_vector, require_design
+from rmin_pin.core.robot import PointForce, Robot
 from rmin_pin.core.working_mode import (
     canonical_angles,
     classify_working_mode,

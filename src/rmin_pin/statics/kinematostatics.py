@@ -52,7 +52,8 @@ import numpy as np
 from scipy.linalg.lapack import dgesdd as _dgesdd
 from scipy.linalg.lapack import dgetrf as _dgetrf
 
-from rmin_pin.core.robot import Robot, check_vector, require_design
+from rmin_pin.core.checks import check_vector, require_design
+from rmin_pin.core.robot import Robot
 from rmin_pin.errors import SingularityError
 from rmin_pin.robots.configurations import (
     IMPACT_CONFIGURATIONS,

@@ -228,7 +228,7 @@ def _ifmd(ax, rec, xi):
 
 def fig13_snapshots(records, path, configs=("Co", "Cp"), robot_name="rmin", speed=1.0) -> Path:
     """Fig. 13: the robot at the first contact (gray) and 100 ms later (black), head."""
-    from rmin_pin.core.robot import load
+    from rmin_pin.core.loading import load
 
     robot = load(robot_name)
     fig, axes = plt.subplots(1, len(configs), figsize=(5.5 * len(configs), 5))

@@ -23,7 +23,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
-from rmin_pin.core.robot import Robot, load  # noqa: E402
+from rmin_pin.core.loading import load  # noqa: E402
+from rmin_pin.core.robot import Robot  # noqa: E402
 from rmin_pin.robots.configurations import DISTAL_CONTACT, IMPACT_CONFIGURATIONS  # noqa: E402
 from rmin_pin.safety.effective_mass import ContactMap  # noqa: E402
 from rmin_pin.safety.stiffness import Stiffness, contact_stiffness  # noqa: E402

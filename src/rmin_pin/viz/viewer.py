@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from rmin_pin.core.robot import Robot, require_design
+from rmin_pin.core.checks import require_design
+from rmin_pin.core.robot import Robot
 from rmin_pin.statics.equilibrium import Equilibrium, forward_geometrico_static
 from rmin_pin.viz.animation import animation_clip, trajectory_frames
 from rmin_pin.viz.meshcat_backends import LocalServer, OfflineWindow, start_local_server

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rmin_pin.core.robot import load
+from rmin_pin.core.loading import load
 from rmin_pin.report.builder import ReportSettings, Section, fmt, section
 from rmin_pin.statics.equilibrium import forward_geometrico_static
 

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rmin_pin.core.robot import Robot, load
+from rmin_pin.core.loading import load
+from rmin_pin.core.robot import Robot
 from rmin_pin.report.builder import ReportSettings, Section, section
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 from rmin_pin.robots.urdf import closure_sidecar, urdf_string

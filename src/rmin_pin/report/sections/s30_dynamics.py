@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rmin_pin.core.robot import load
+from rmin_pin.core.loading import load
 from rmin_pin.dynamics import reduced as dyn
 from rmin_pin.dynamics.reduced import reduced_dynamics
 from rmin_pin.dynamics.structure import mechanism_structure

@@ -7,7 +7,7 @@ from pathlib import Path
 from rmin_pin.control.computed_torque import ComputedTorqueController, ComputedTorqueGains
 from rmin_pin.control.tracking import track
 from rmin_pin.control.trajectory import REFERENCE_HEIGHT, motor_reference, reference_move
-from rmin_pin.core.robot import load
+from rmin_pin.core.loading import load
 from rmin_pin.dynamics.friction import PassiveFriction
 from rmin_pin.report.builder import ReportSettings, Section, section
 from rmin_pin.viz.plots_control import plot_reference, plot_tracking

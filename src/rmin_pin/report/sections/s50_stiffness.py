@@ -8,7 +8,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from rmin_pin.core.robot import load
+from rmin_pin.core.loading import load
 from rmin_pin.report.builder import ReportSettings, Section, section
 from rmin_pin.robots.configurations import DISTAL_CONTACT, IMPACT_CONFIGURATIONS
 from rmin_pin.safety.assessment import PARTS, assess_configuration

@@ -1,0 +1,59 @@
+"""Checks at the public edge: vectors of real numbers, results of the right design."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from rmin_pin.errors import DesignMismatchError
+
+if TYPE_CHECKING:
+    from rmin_pin.core.robot import Robot
+
+__all__ = ["check_vector", "require_design"]
+
+
+def check_vector(name: str, value, size: int) -> np.ndarray:
+    """``value`` as a float array of shape (size,), or ValueError naming ``name``.
+
+    Only real numbers are accepted: complex, boolean, string or object entries are
+    refused rather than cast (a silent cast would drop an imaginary part or read
+    ``"1.0"`` as a number).
+    """
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "fiu":
+        raise ValueError(
+            f"{name} must hold real numbers, got {arr.dtype.name} values {arr.tolist()!r}"
+        )
+    arr = arr.astype(float, copy=False)
+    if arr.shape != (size,):
+        raise ValueError(f"{name} must have shape ({size},), got {arr.shape}")
+    if not all(map(math.isfinite, arr.tolist())):
+        raise ValueError(f"{name} must be finite, got {arr}")
+    return arr
+
+
+def require_design(robot: Robot, design_hash: str, name: str, what: str = "a result") -> None:
+    """Refuse a result computed for another design than ``robot``'s.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot the result is given to.
+    design_hash, name : str
+        The design hash and name the result carries.
+    what : str
+        What the result is, for the message (``"an equilibrium"``...).
+
+    Raises
+    ------
+    DesignMismatchError
+        Naming both designs and their hashes.
+    """
+    if design_hash != robot.design_hash:
+        raise DesignMismatchError(
+            f"{what} of design {name!r} ({design_hash[:8] or 'no hash'}) given to a robot of "
+            f"design {robot.name!r} ({robot.design_hash[:8]})"
+        )
