@@ -21,6 +21,7 @@ coordinates; a plant in the chart ``qg`` of Eq. (19) projects it with ``S^T``.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Protocol
 
 import numpy as np
@@ -36,6 +37,7 @@ from rmin_pin.impact.foam import (
     strip_loads,
 )
 from rmin_pin.impact.ifmd import IFMD
+from rmin_pin.impact.strip_grid import Capsule, GridLoads, StripGrid, grid_loads
 
 __all__ = ["ContactModel", "FoamContact", "ReferenceContact", "contact_model", "CONTACT_MODELS"]
 
@@ -75,6 +77,7 @@ class FoamContact:
         self._y_lo, self._y_hi = float(face.y[0]) - half, float(face.y[-1]) + half
         self._radius = geometry.radius.tolist()
         self._zero = np.zeros(geometry.nq)
+        self._grid = StripGrid(face, ifmd)
 
     def __call__(
         self, q, dq, xi: float, dxi: float, details: bool = False, energy: bool = False
@@ -109,6 +112,35 @@ class FoamContact:
                 keep.append(k)
         if not keep:
             return ContactState(self._zero.copy(), 0.0, 0.0, 0.0, surface - best, 0.0, 0)
+        caps = []
+        for k in keep:
+            li, m = g.segment_legs[k]
+            (ax, az), (bx, bz) = pts[li][m], pts[li][m + 1]
+            (vax, vaz), (vbx, vbz) = vel[li][m], vel[li][m + 1]
+            caps.append(Capsule(ax, az, bx, bz, self._radius[k], vax, vaz, vbx, vbz))
+        loads = grid_loads(caps, self._grid, surface, dxi, details, energy)
+        if loads is None:  # a capsule along n: the reference narrow phase
+            return self._reference_narrow(pts, vel, keep, xi, dxi, details, energy)
+        if not isinstance(loads, GridLoads):
+            return ContactState(self._zero.copy(), 0.0, 0.0, 0.0, loads, 0.0, 0)
+        Q = g.tree_force(pts, [(k, fa, fb) for k, (fa, fb) in zip(keep, loads.end_forces,
+                                                                   strict=True)])  # fmt: skip
+        state = ContactState(Q, loads.force, loads.elastic_energy, loads.dissipation_power,
+                             -loads.max_depth, loads.max_depth, loads.active)  # fmt: skip
+        if not details:
+            return state
+        names = [g.names[k] for k in keep]
+        return replace(
+            state,
+            center=np.array(loads.center),
+            link=names[loads.link],
+            first=np.array(loads.first),
+            link_forces=dict(zip(names, loads.link_forces, strict=True)),
+        )
+
+    def _reference_narrow(self, pts, vel, keep, xi, dxi, details, energy) -> ContactState:
+        """The narrow phase by :func:`rmin_pin.impact.foam.strip_loads` (any capsule)."""
+        g = self.geometry
         sl = [g.segment_legs[k] for k in keep]
         seg = Segments(
             np.array([pts[li][m] for li, m in sl]),
@@ -126,17 +158,12 @@ class FoamContact:
         wf = loads.force[:, None] * loads.g
         wb = loads.s[:, None] * wf
         wa = wf - wb
-        if len(keep) == 1:
-            fa, fb = -wa.sum(axis=0), -wb.sum(axis=0)
-            forces = [(keep[0], (fa[0], fa[1]), (fb[0], fb[1]))]
-        else:
-            c, K = loads.capsule, len(keep)
-            sums = [np.bincount(c, weights=w, minlength=K) for w in (wa[:, 0], wa[:, 1],
-                                                                      wb[:, 0], wb[:, 1])]
-            forces = [
-                (keep[i], (-sums[0][i], -sums[1][i]), (-sums[2][i], -sums[3][i]))
-                for i in range(K)
-            ]
+        c, K = loads.capsule, len(keep)
+        sums = [np.bincount(c, weights=w, minlength=K) for w in (wa[:, 0], wa[:, 1],
+                                                                  wb[:, 0], wb[:, 1])]
+        forces = [
+            (keep[i], (-sums[0][i], -sums[1][i]), (-sums[2][i], -sums[3][i])) for i in range(K)
+        ]
         Q = g.tree_force(pts, forces)
         return contact_state(loads, Q, seg, self.ifmd, details, energy)
 

@@ -135,6 +135,7 @@ def closed_loop(
     limit = plant.robot.params.motor_torque_limit - 1e-9
     name = plant.robot.name
     near_geometry = near_geometry or geometry
+    cs = None  # contact at (t, y) when known
     for _ in range(n_ticks):
         if geometry is not None:
             hits = geometry.collisions(plant.tree_state(y)[0])
@@ -152,9 +153,9 @@ def closed_loop(
             log.append(t, y, tau)  # a free run that can no longer be used: stop
             break
         fine = False
-        cs = None
         if contact is not None:
-            cs = plant.contact(y, contact)
+            if cs is None:  # else: the contact at the end of the last fine step (same y)
+                cs = plant.contact(y, contact)
             fine = cs.active > 0 or cs.gap < near + _near(plant, y, near_geometry, period)
         if not fine:
             h = period / n_free
@@ -162,10 +163,12 @@ def closed_loop(
             for _ in range(n_free):
                 yc = rk4(plant.rhs, yc, h, tau, contact)
             if contact is None or plant.contact(yc, contact).active == 0:
-                y = yc
+                y, cs = yc, None
                 t += period
                 log.append(t, y, tau)
                 _check_finite(name, y, t)
+                if log.first is not None and t_after is not None and t >= log.first[0] + t_after:
+                    break
                 continue
         h = period / n_fine
         t_tick = t
