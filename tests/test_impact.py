@@ -22,12 +22,28 @@ from rmin_pin.impact.foam import (
     foam_contact,
     silhouette,
 )
-from rmin_pin.impact.ifmd import ifmd_setting, shore_a_to_young_modulus
+from rmin_pin.impact.ifmd import ifmd_setting, sensor_signal, shore_a_to_young_modulus
 from rmin_pin.impact.rigid import rigid_impact
 from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
 from rmin_pin.robots.configurations import ImpactConfiguration
 
 # ------------------------------------------------------------------ foam law
+
+
+def test_sensor_resampling_with_the_rate_keeps_a_coarsely_sampled_peak():
+    """A 40 Hz half-sine sampled every 0.5 ms: the linear 7 kHz resampling loses about
+    (w h)^2 / 8 of the peak, the cubic Hermite one with the exact rate keeps it."""
+    w, h = 2 * math.pi * 40.0, 5e-4
+    t = np.arange(0.0, 0.03, h) + 1.234e-4  # the peak at 6.25 ms falls between samples
+    f = 100.0 * np.sin(w * t).clip(0.0)
+    df = np.where(np.sin(w * t) > 0, 100.0 * w * np.cos(w * t), 0.0)
+    _, lin = sensor_signal(t, f)
+    _, cub = sensor_signal(t, f, force_rate=df)
+    dense_t = np.arange(t[0], t[-1], 1.0 / 7000.0)
+    _, exact = sensor_signal(dense_t, 100.0 * np.sin(w * dense_t).clip(0.0), rate=7000.0)
+    assert exact.max() == pytest.approx(100.0, rel=2e-3)  # the filter keeps a 40 Hz peak
+    assert abs(cub.max() / exact.max() - 1.0) < 1e-5
+    assert 1 - lin.max() / exact.max() > 10 * abs(cub.max() / exact.max() - 1.0)
 
 
 def test_displaced_area_is_the_circular_segment_by_quadrature():

@@ -46,28 +46,49 @@ def test_constrained_tree_matches_reduced_model(name):
         assert np.allclose(lam, rd.multipliers(ddqg, tau), rtol=1e-8, atol=1e-8)
 
 
-def test_fast_contact_equals_reference_contact():
-    """Broad + narrow phase with end-point forces = capsule Jacobians (random states)."""
-    robot = rmin_pin.load("rmin")
+@pytest.mark.parametrize(("name", "point", "body"), [("rmin", "O23", "head"),
+                                                   ("fivebar", "P", "belly")])  # fmt: skip
+def test_fast_contact_equals_reference_contact(name, point, body):
+    """Broad phase + strip grid with end-point forces (rmin_pin.impact.strip_grid) =
+    capsule Jacobians and the strip-by-strip law of rmin_pin.impact.foam (random
+    states; one or several capsules loaded, depths beyond the tube radius)."""
+    robot = rmin_pin.load(name)
     geo = LinkGeometry(robot)
-    ifmd = ifmd_setting("head")
+    ifmd = ifmd_setting(body)
     rng = np.random.default_rng(1)
-    n_loaded = 0
+    n_loaded = n_multi = n_deep = 0
     for qg, dqg in sample_working_mode_states(robot, 6, seed=2):
         rd = reduced_model(robot).reduced_dynamics(qg, dqg)
-        x = robot.point("O23", rd.q)
+        x = robot.point(point, rd.q)
         face = Face.through(x, -math.pi / 4 + rng.uniform(-0.3, 0.3), 0.05, 48)
         face = face.moved_to(float(face.n @ x) - 2e-3)
         fast, ref = FoamContact(geo, face, ifmd), ReferenceContact(geo, face, ifmd)
-        for xi in (0.0, 1e-3, 5e-3):
+        for xi in (0.0, 1e-3, 5e-3, -0.02):
             a = fast(rd.q, rd.dq, xi, 0.1, details=True, energy=True)
             b = ref(rd.q, rd.dq, xi, 0.1, details=True, energy=True)
             assert a.active == b.active
+            assert a.gap == pytest.approx(b.gap, rel=1e-12, abs=1e-15)
             n_loaded += a.active > 0
             assert a.force == pytest.approx(b.force, rel=1e-12, abs=1e-12)
             assert a.elastic_energy == pytest.approx(b.elastic_energy, rel=1e-12, abs=1e-15)
-            assert np.allclose(a.generalized_force, b.generalized_force, rtol=1e-11, atol=1e-11)
-    assert n_loaded >= 6
+            assert a.dissipation_power == pytest.approx(b.dissipation_power, rel=1e-10,
+                                                        abs=1e-12)  # fmt: skip
+            # a strip over P (shared by both legs) loads either leg: compare S^T Q (Eq. 19)
+            Qa, Qb = rd.S.T @ a.generalized_force, rd.S.T @ b.generalized_force
+            assert np.allclose(Qa, Qb, rtol=1e-11, atol=1e-11)
+            if a.active:
+                assert a.max_depth == pytest.approx(b.max_depth, rel=1e-12)
+                assert a.link == b.link
+                assert np.allclose(a.center, b.center, rtol=0, atol=1e-12)
+                assert np.allclose(a.first, b.first, rtol=0, atol=1e-12)
+                # the strips over an end cap shared by two links (O23, P) go to either by
+                # rounding: the split between them is not compared, the links and the sum are
+                loaded = {k for k, v in b.link_forces.items() if v > 0}
+                assert {k for k, v in a.link_forces.items() if v > 0} == loaded
+                assert sum(a.link_forces.values()) == pytest.approx(b.force, rel=1e-12)
+                n_multi += len(loaded) > 1
+                n_deep += a.max_depth > 0.01  # beyond the tube radius
+    assert n_loaded >= 6 and n_multi >= 1 and n_deep >= 1
 
 
 @pytest.fixture(scope="module")

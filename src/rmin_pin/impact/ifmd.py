@@ -206,7 +206,12 @@ def ifmd_setting(body: str, **overrides) -> IFMD:
 
 
 def sensor_signal(
-    t: np.ndarray, force: np.ndarray, rate: float = 7000.0, cutoff: float = 1000.0, order: int = 4
+    t: np.ndarray,
+    force: np.ndarray,
+    rate: float = 7000.0,
+    cutoff: float = 1000.0,
+    order: int = 4,
+    force_rate: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The force as acquired by the paper's sensor (Sec. 5.1.2).
 
@@ -215,6 +220,12 @@ def sensor_signal(
     forward and backward (zero phase; the paper does not say whether the filter was
     causal, and at the impact's frequencies, tens of hertz, either gives the same
     peak).
+
+    The resampling is linear between the samples, or cubic Hermite with the force's
+    rate ``force_rate`` when given (the spring force ``kh xi`` has the rate
+    ``kh xi'`` in the state): at a peak of pulsation ``w`` sampled every ``h`` the
+    linear interpolation loses about ``(w h)^2 / 8`` of it (3e-4 at 40 Hz and
+    0.2 ms), the cubic one ``(w h)^4 / 384``.
 
     Returns
     -------
@@ -227,8 +238,22 @@ def sensor_signal(
     if t.size < 2:
         raise ValueError("sensor_signal needs at least two samples")
     ts = np.arange(t[0], t[-1], 1.0 / rate)
-    fs = np.interp(ts, t, np.asarray(force, dtype=float))
+    force = np.asarray(force, dtype=float)
+    if force_rate is None:
+        fs = np.interp(ts, t, force)
+    else:
+        fs = _hermite_resample(t, force, np.asarray(force_rate, dtype=float), ts)
     if ts.size <= 3 * (2 * order + 1):
         return ts, fs
     sos = butter(order, cutoff, fs=rate, output="sos")
     return ts, sosfiltfilt(sos, fs)
+
+
+def _hermite_resample(t, f, df, ts) -> np.ndarray:
+    """Cubic Hermite interpolation of samples ``f`` with rates ``df`` at times ``ts``."""
+    i = np.clip(np.searchsorted(t, ts, side="right") - 1, 0, t.size - 2)
+    h = t[i + 1] - t[i]
+    r = (ts - t[i]) / h
+    r2, r3 = r * r, r * r * r
+    return ((2 * r3 - 3 * r2 + 1) * f[i] + (r3 - 2 * r2 + r) * h * df[i]
+            + (-2 * r3 + 3 * r2) * f[i + 1] + (r3 - r2) * h * df[i + 1])  # fmt: skip

@@ -174,16 +174,36 @@ def closed_loop(
         t_tick = t
         for j in range(n_fine):
             # the contact at the step's start (logged) is the first RK4 stage's
-            y = rk4(plant.rhs, y, h, tau, contact, k1=plant.rhs(y, tau, contact, cs))
+            y0, k1 = y, plant.rhs(y, tau, contact, cs)
+            y = rk4(plant.rhs, y0, h, tau, contact, k1=k1)
             t = t_tick + (j + 1) * h
             cs = plant.contact(y, contact, details=True)
             if log.first is None and cs.active > 0:
-                log.first = (t, y.copy())
+                log.first = _onset(plant, contact, tau, t - h, y0, k1, t, y, cs)
             log.append(t, y, tau, cs.force, cs.max_depth, cs.link_forces)
         _check_finite(name, y, t)
         if log.first is not None and t_after is not None and t >= log.first[0] + t_after:
             break
     return log, y, t
+
+
+def _onset(plant, contact, tau, t0, y0, f0, t1, y1, cs1) -> tuple[float, np.ndarray]:
+    """First contact within the step ``(t0, y0) -> (t1, y1)``: ``(t, y)`` just after it.
+
+    Bisection on the cubic Hermite interpolant of the step (positions with their
+    rates, as the free run's crossing of ``p(tc)``), to 1e-8 s: the first-contact
+    state does not depend on the step.
+    """
+    f1 = plant.rhs(y1, tau, contact, cs1)
+    lo, hi, y_hi = t0, t1, y1
+    while hi - lo > 1e-8:
+        mid = 0.5 * (lo + hi)
+        ym = hermite(t0, y0, f0, t1, y1, f1, mid)
+        if plant.contact(ym, contact).active > 0:
+            hi, y_hi = mid, ym
+        else:
+            lo = mid
+    return hi, np.array(y_hi)
 
 
 def _collision(name: str, t: float, hits, first) -> LinkCollisionError:

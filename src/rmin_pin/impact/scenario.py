@@ -122,7 +122,7 @@ class ImpactScenario:
         Motor tracking error that detects the impact [rad].
     dt_free, dt_contact : float
         RK4 steps away from and near the foam [s] (defaults: one step per
-        controller period, 0.2 ms near the foam; see ``docs/impact.md``).
+        controller period, two per period near the foam; see ``docs/impact.md``).
     t_before, t_after : float
         Rest before the move; simulated time after the first contact [s].
     theta_c : float or None
@@ -147,7 +147,7 @@ class ImpactScenario:
     accel: float = 25.0  # [m/s^2]
     detector_threshold: float = math.radians(0.5)  # [rad]
     dt_free: float = 1e-3  # [s]
-    dt_contact: float = 2e-4  # [s]
+    dt_contact: float = 5e-4  # [s]
     t_before: float = 0.2  # [s]
     t_after: float = 0.15  # [s]
     theta_c: float | None = None
@@ -490,7 +490,8 @@ def _result(setup, approach, s, ifmd: IFMD, face, pl, contact, log, t_end, energ
     k0 = int(np.searchsorted(ts, t1))
     off = np.nonzero(contact_f[k0:] <= 0.0)[0]
     duration = float(ts[k0 + off[0]] - t1) if off.size else float(ts[-1] - t1)
-    tf, ff = sensor_signal(ts[window] - t1, sensor[window])
+    rate = ifmd.spring_stiffness * ys[window, 2 * n + 1]  # kh xi': Hermite resampling
+    tf, ff = sensor_signal(ts[window] - t1, sensor[window], force_rate=rate)
     qs = np.array([plant.tree_state(y)[0] for y in ys])
     names = setup.robot.coordinate_names
     g_idx = [names.index(c) for c in generalized_coordinate_names(setup.robot)]

@@ -158,12 +158,13 @@ def grid_loads(
     s = np.minimum(np.maximum((d - wstar) * iu, lo), hi)
     w = d - s * u_t
     h = np.sqrt(np.maximum(r2 - w * w, 0.0))
-    depth = a_n + s * u_n + h - surface
-    depth[lo > hi] = -math.inf
+    H = a_n + s * u_n + h  # height of the silhouette along n
+    H[lo > hi] = -math.inf
+    depth = H - surface
     if one:
         on = depth > 0.0
     else:  # the capsule on top in each strip (the first of equals, as argmax)
-        on = (np.arange(len(caps))[:, None] == np.argmax(depth, axis=0)) & (depth > 0.0)
+        on = (np.arange(len(caps))[:, None] == np.argmax(H, axis=0)) & (depth > 0.0)
     if not on.any():
         deepest = float(depth.max())
         return -deepest if math.isfinite(deepest) else surface - top
