@@ -5,7 +5,7 @@ ratios):
 
 1. **Per scenario**: median wall time of ``simulate_impact`` for R-Min and the
    five-bar in Co, Cp, So, Sp (head, ve = 1 m/s), default settings (tree plant,
-   fast contact, one RK4 step per controller period, 0.2 ms near the foam, the
+   fast contact, one RK4 step per controller period, two (0.5 ms) near the foam, the
    approach restarted from its checkpoint) against the former implementation
    (reduced plant of Eq. 19, Jacobian contact evaluation, steps 0.25 / 0.1 ms),
    with the peak forces and their relative difference (target: within 0.5 %).
