@@ -30,8 +30,8 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv
 
+from rmin_pin.core import lapack
 from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.loop import Closure, loop_closure
 from rmin_pin.dynamics.structure import ACTUATED
@@ -217,7 +217,7 @@ def solve_reduced(M: np.ndarray, rhs: np.ndarray, robot: str, qg) -> np.ndarray:
     SingularityError
         If ``M`` is not positive definite (the message names ``robot`` and ``qg``).
     """
-    _, ddqg, info = dposv(M, rhs)
+    _, ddqg, info = lapack.dposv(M, rhs)
     if info != 0:
         raise SingularityError(
             f"{robot}: reduced mass matrix not positive definite at qg = {format_vector(qg)}"

@@ -30,8 +30,8 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv
 
+from rmin_pin.core import lapack
 from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.friction import PassiveFriction
 from rmin_pin.dynamics.integrators import rk4_grid
@@ -188,7 +188,7 @@ class _Rhs:
             tf = self._fric.torque(dq[idx])
             f += S[idx].T @ tf
             p_fric = float(tf @ dq[idx])
-        _, ddqg, info = dposv(M, f)
+        _, ddqg, info = lapack.dposv(M, f)
         if info != 0:
             raise SingularityError(
                 f"{self.rm.name}: reduced mass matrix not positive definite at qg = "

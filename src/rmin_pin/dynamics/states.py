@@ -9,7 +9,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import root
 
 from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.model import reduced_model
@@ -51,6 +50,8 @@ def free_equilibrium(robot: Robot, guess=None, tol: float = 1e-10) -> np.ndarray
 
     def residual(qg: np.ndarray) -> np.ndarray:
         return rm.terms(qg.tolist(), zero).c
+
+    from scipy.optimize import root
 
     sol = root(residual, x0, tol=1e-14)
     res = float(np.abs(residual(sol.x)).max())

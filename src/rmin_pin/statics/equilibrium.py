@@ -23,8 +23,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg.lapack import dgesv
 
+from rmin_pin.core import lapack
 from rmin_pin.core.checks import check_vector, require_design
 from rmin_pin.core.robot import PointForce, Robot
 from rmin_pin.core.working_mode import (
@@ -237,7 +237,7 @@ def _predict(blocks: NewtonBlocks, eq: Equilibrium, robot: Robot, value: np.ndar
     fixed_idx = blocks.fixed
     delta = value - z.take(fixed_idx)
     z[fixed_idx] = value
-    _, _, dz, info = dgesv(
+    _, _, dz, info = lapack.dgesv(
         kkt_matrix.take(blocks.newton_matrix_flat),
         kkt_matrix.take(blocks.fixed_jacobian_flat) @ delta,
         1,

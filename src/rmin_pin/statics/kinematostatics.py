@@ -49,9 +49,8 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 import numpy as np
-from scipy.linalg.lapack import dgesdd as _dgesdd
-from scipy.linalg.lapack import dgetrf as _dgetrf
 
+from rmin_pin.core import lapack
 from rmin_pin.core.checks import check_vector, require_design
 from rmin_pin.core.robot import Robot
 from rmin_pin.errors import SingularityError
@@ -218,7 +217,7 @@ class KinematoStatic:
 
 
 def _singular_values(G: np.ndarray) -> np.ndarray:
-    _, s, _, info = _dgesdd(G, compute_uv=0)
+    _, s, _, info = lapack.dgesdd(G, compute_uv=0)
     if info != 0:  # pragma: no cover - LAPACK failure
         s = np.linalg.svd(G, compute_uv=False)
     return s
@@ -236,7 +235,7 @@ def _inverse_condition(G: np.ndarray, scaling: str) -> float:
 
 def _det(G: np.ndarray) -> float:
     """Determinant by LU (LAPACK getrf)."""
-    lu, piv, _ = _dgetrf(G)
+    lu, piv, _ = lapack.dgetrf(G)
     d = math.prod(lu.diagonal().tolist())
     swaps = sum(1 for k, v in enumerate(piv.tolist()) if k != v)
     return -d if swaps % 2 else d
@@ -247,7 +246,7 @@ def _kernel(Jr: np.ndarray) -> np.ndarray:
     m, k = Jr.shape
     if k <= m:
         return np.zeros((k, 0))
-    _, _, vt, info = _dgesdd(Jr, compute_uv=1, full_matrices=1)
+    _, _, vt, info = lapack.dgesdd(Jr, compute_uv=1, full_matrices=1)
     if info != 0:  # pragma: no cover - LAPACK failure
         vt = np.linalg.svd(Jr)[2]
     Z = vt[m:].T.copy()

@@ -14,8 +14,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg.lapack import dgesv
 
+from rmin_pin.core import lapack
 from rmin_pin.core.robot import LagrangianTerms, PointForce, Robot
 from rmin_pin.errors import ConvergenceError, NoEquilibriumError
 from rmin_pin.statics.kkt import GeneralKKT, PlanarKKT
@@ -74,7 +74,7 @@ def newton_kkt(
             ) from exc
         rows = equations[:-4]
         Jr = kkt_matrix[n:, rows]
-        _, _, lam, info = dgesv(Jr @ Jr.T, Jr @ residual[rows], 1, 1)  # overwrite a, b
+        _, _, lam, info = lapack.dgesv(Jr @ Jr.T, Jr @ residual[rows], 1, 1)  # overwrite a, b
         z[n:] = -lam if info == 0 else 0.0
     prev_norm = math.inf
     prev = step = None
@@ -97,7 +97,7 @@ def newton_kkt(
             z[unknowns] -= alpha * step
             continue
         newton_matrix = kkt_matrix.take(newton_flat)
-        _, _, step, info = dgesv(newton_matrix, residual.take(equations), 1, 1)  # overwrite
+        _, _, step, info = lapack.dgesv(newton_matrix, residual.take(equations), 1, 1)  # overwrite
         if info != 0:  # singular KKT matrix: least-squares step
             step = np.linalg.lstsq(
                 kkt_matrix.take(newton_flat), residual.take(equations), rcond=None
