@@ -51,3 +51,20 @@ def test_urdf_command_writes_files_that_load_back(tmp_path, capsys, name):
     urdf, _ = json.loads(capsys.readouterr().out)
     robot = rmin_pin.load_files(urdf)
     assert robot.design == rmin_pin.design_of(name, {"proximal.mass": 7.1})
+
+
+def test_every_command_with_robot_takes_design_and_set():
+    import argparse
+
+    from rmin_pin.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    with_robot = []
+    for name, cmd in sub.choices.items():
+        options = {o for a in cmd._actions for o in a.option_strings}
+        if "--robot" in options:
+            with_robot.append(name)
+            assert {"--design", "--set"} <= options, name
+    assert {"gsm", "workspace", "stiffness", "impact", "simulate", "track", "view", "design",
+            "urdf"} <= set(with_robot)

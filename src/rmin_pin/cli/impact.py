@@ -7,8 +7,9 @@ import json
 import math
 from pathlib import Path
 
+from rmin_pin.cli._design_args import add_design_arguments, design_from_args
 from rmin_pin.impact.ifmd import BODY_PARTS
-from rmin_pin.robots.registry import ROBOT_NAMES
+from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -18,8 +19,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Simulate one impact scenario of Sec. 5.2.2 and write impact.json "
         "(peak_force_N, contact point and speed, ...) and impact.png (force profile).",
     )
-    p.add_argument("--robot", choices=ROBOT_NAMES, default="rmin")
-    p.add_argument("--config", choices=("Co", "Cp", "So", "Sp"), default="Co")
+    add_design_arguments(p)
+    p.add_argument("--config", choices=tuple(IMPACT_CONFIGURATIONS), default="Co")
     p.add_argument("--body", choices=tuple(BODY_PARTS), default="head")
     p.add_argument("--speed", type=float, default=1.0, help="ve(tc) [m/s]")
     p.add_argument(
@@ -60,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     if args.shore_relation is not None:
         overrides.append(("foam_relation", args.shore_relation))
     scenario = ImpactScenario(
-        robot=args.robot,
+        robot=design_from_args(args),
         config=args.config,
         body=args.body,
         speed=args.speed,

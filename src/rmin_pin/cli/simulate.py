@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from rmin_pin.robots.registry import ROBOT_NAMES
+from rmin_pin.cli._design_args import add_design_arguments, robot_from_args
 from rmin_pin.statics.equilibrium import forward_geometrico_static
 
 
@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "(--equilibrium). Writes summary.json (SI units, radians) and simulate_<robot>.png "
         "(qg(t) and the energy budget) into --out.",
     )
-    p.add_argument("--robot", choices=ROBOT_NAMES, default="rmin")
+    add_design_arguments(p)
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--t", type=float, default=1.0, help="simulated time [s]")
     p.add_argument("--method", choices=("rk4", "adaptive"), default="rk4")
@@ -63,14 +63,13 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from rmin_pin.core.loading import load
     from rmin_pin.dynamics.friction import PassiveFriction
     from rmin_pin.dynamics.simulate import simulate
     from rmin_pin.dynamics.states import free_equilibrium
     from rmin_pin.dynamics.structure import mechanism_structure
     from rmin_pin.viz.plots_dynamics import plot_free_motion
 
-    robot = load(args.robot)
+    robot = robot_from_args(args)
     structure = mechanism_structure(robot)
     n = structure.n_generalized
     torque = np.zeros(2) if args.torque is None else np.array(args.torque)
@@ -101,10 +100,11 @@ def _run(args: argparse.Namespace) -> int:
     )
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    png = plot_free_motion([tr], out / f"simulate_{args.robot}.png")
+    png = plot_free_motion([tr], out / f"simulate_{robot.name}.png")
     e = tr.total_energy
     summary = {
-        "robot": args.robot,
+        "robot": robot.name,
+        "design_hash": robot.design_hash,
         "start": start,
         "method": tr.method,
         "t_final_s": float(tr.t[-1]),

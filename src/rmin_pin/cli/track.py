@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from rmin_pin.cli._design_args import add_design_arguments, robot_from_args
 from rmin_pin.robots.registry import ROBOT_NAMES
 
 
@@ -17,7 +18,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "controller of Eq. (22) (R-Min) or the standard one (five-bar), and write the "
         "figures (PNG) and a JSON summary (degrees, millimetres) into --out.",
     )
-    p.add_argument("--robot", choices=(*ROBOT_NAMES, "all"), default="rmin")
+    add_design_arguments(p, extra_choices=("all",))
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--height", type=float, default=None, help="z of the line [m] (-0.48)")
     p.add_argument("--speed", type=float, default=None, help="peak speed [m/s] (1.5)")
@@ -48,7 +49,12 @@ def run(args: argparse.Namespace) -> int:
         from rmin_pin.dynamics.friction import PassiveFriction
 
         friction = PassiveFriction(viscous=args.viscous)
-    names = ROBOT_NAMES if args.robot == "all" else (args.robot,)
+    if args.robot == "all":
+        if args.design or args.overrides:
+            raise ValueError("--robot all takes no --design or --set")
+        robots = [load(name) for name in ROBOT_NAMES]
+    else:
+        robots = [robot_from_args(args)]
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     move = reference_move(
@@ -56,8 +62,8 @@ def run(args: argparse.Namespace) -> int:
         peak_speed=REFERENCE_PEAK_SPEED if args.speed is None else args.speed,
     )
     results, summary = [], {}
-    for name in names:
-        robot = load(name)
+    for robot in robots:
+        name = robot.name
         ref = motor_reference(robot, move, dt=1.0 / args.rate)
         plot_reference(ref, robot, out / f"reference_{name}.png")
         ctl = ComputedTorqueController(robot, ref, rate=args.rate)

@@ -6,8 +6,7 @@ import argparse
 import sys
 import time
 
-from rmin_pin.core.loading import load
-from rmin_pin.robots.registry import ROBOT_NAMES
+from rmin_pin.cli._design_args import add_design_arguments, robot_from_args
 from rmin_pin.statics.equilibrium import forward_geometrico_static, inverse_geometrico_static
 
 _DEFAULT_P = (0.0, -0.48)  # [m] configuration Co of Table 4
@@ -22,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "only; its URL is printed and it serves until Ctrl-C. --html writes a "
         "self-contained page instead and starts no server.",
     )
-    p.add_argument("--robot", choices=ROBOT_NAMES, default="rmin")
+    add_design_arguments(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--qa", nargs=2, type=float, metavar=("Q11", "Q21"), help="motor angles [rad]")
     g.add_argument("--p", nargs=2, type=float, metavar=("X", "Z"), help="end-effector position [m]")
@@ -38,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from rmin_pin.viz.viewer import RobotViewer
 
-    robot = load(args.robot)
+    robot = robot_from_args(args)
     if args.qa is not None:
         eq = forward_geometrico_static(robot, args.qa, payload=args.payload)
     else:
