@@ -21,6 +21,16 @@ held (an infinitely stiff controller); only ``qu = [q12, q22]`` of R-Min is free
 five-bar with locked motors is a structure: no motion is free and its effective mass
 is infinite (``math.inf``).
 
+Mechanical stop (Sec. 5.3, ``stop=``)
+-------------------------------------
+``"equilibrium"`` (default): a joint resting on a rigid stop at the equilibrium
+(``eq.stop_active``) stays locked during an impact that presses it further on the stop,
+so the free motions are those of ``qg`` that keep ``q_i3' = 0``
+(``qg' = T v``, ``T`` a basis of the kernel of the rows of ``S`` of the stopped joints)
+and ``M`` becomes ``T^T M T``. ``"free"``: the stop is ignored (an impact that lifts
+the joint off the stop, or a bumper, whose finite stiffness does not act at the
+instant of impact).
+
 A direction n along which the free motion cannot move the point (e.g. the radial
 direction of O23 about O22 with locked motors) also gives ``math.inf``.
 """
@@ -35,10 +45,11 @@ import numpy as np
 from rmin_pin.core.robot import Robot
 from rmin_pin.errors import SingularityError
 from rmin_pin.safety.stiffness import _reduced_mass_matrix, direction, generalized_coordinates
-from rmin_pin.statics.equilibrium import Equilibrium, inverse_geometrico_static
+from rmin_pin.statics.equilibrium import Equilibrium, inverse_geometrico_static, kernel_basis
 
 __all__ = [
     "MOTOR_MODES",
+    "STOP_MODES",
     "velocity_map",
     "EffectiveMass",
     "effective_mass",
@@ -48,6 +59,7 @@ __all__ = [
 ]
 
 MOTOR_MODES = ("free", "locked")
+STOP_MODES = ("equilibrium", "free")
 _RIGID = 1e-12  # inverse inertia below this fraction of the largest is "rigid"
 
 
@@ -98,7 +110,8 @@ class EffectiveMass:
     coordinates : tuple of str
         The generalised coordinates free during the impact.
     mass_matrix : numpy.ndarray
-        Reduced mass matrix of the free coordinates [kg m^2, ...].
+        Reduced mass matrix of the free coordinates [kg m^2, ...] (``T^T M T`` with
+        joints locked on a stop, see the module notes).
     contact_jacobian : numpy.ndarray
         d p_c / d q_free (2 x n_free).
     inverse_inertia : numpy.ndarray
@@ -149,6 +162,7 @@ def effective_mass(
     point: str,
     n: float | np.ndarray,
     motors: str = "free",
+    stop: str = "equilibrium",
 ) -> EffectiveMass:
     """Effective mass m_eff = 1 / (n^T Jg M^-1 Jg^T n) at a named point (Annex A).
 
@@ -163,6 +177,8 @@ def effective_mass(
         Impact direction: an angle from +x [rad] or a 2-vector.
     motors : {"free", "locked"}
         Motor axes free (default) or held during the impact.
+    stop : {"equilibrium", "free"}
+        Joints resting on a rigid stop at ``eq`` locked (default) or free (module notes).
 
     Raises
     ------
@@ -175,6 +191,8 @@ def effective_mass(
     """
     if motors not in MOTOR_MODES:
         raise ValueError(f"motors must be one of {MOTOR_MODES}, got {motors!r}")
+    if stop not in STOP_MODES:
+        raise ValueError(f"stop must be one of {STOP_MODES}, got {stop!r}")
     if eq.robot != robot.name:
         raise ValueError(f"equilibrium of {eq.robot!r} given for robot {robot.name!r}")
     u = direction(n)
@@ -186,7 +204,14 @@ def effective_mass(
     free = list(range(len(names))) if motors == "free" else list(range(2, len(names)))
     Mf = M[np.ix_(free, free)]
     Jf = Jg[:, free]
-    if free:
+    stopped = [] if stop == "free" else [i for i in (0, 1) if eq.stop_active[i]]
+    if stopped and free:
+        # q_i3' = (S qg')_i3 = 0 for the joints on the stop: qg' = T v
+        rows = robot.layout.tree_of_qd[[1, 3]][stopped]
+        T = kernel_basis(S[np.ix_(rows, free)])
+        Mf = T.T @ Mf @ T
+        Jf = Jf @ T
+    if free and Jf.shape[1]:
         inv = Jf @ np.linalg.solve(Mf, Jf.T)
         inv = 0.5 * (inv + inv.T)
     else:

@@ -24,6 +24,12 @@ A force ``d f`` at a point ``p_c`` with Jacobian ``Jc = d p_c / d qt`` gives
 the Cartesian stiffness ``Kc = C^-1`` and the stiffness along a unit direction n,
 ``kr = 1 / (n^T C n)`` (Eq. C9).
 
+Mechanical stop (Sec. 5.3). A joint resting on a rigid stop (``eq.stop_active``) is
+locked: its row ``s_i e_qi3`` joins ``d phi / d qt`` and ``Z`` loses a column; this is
+the stiffness for forces small enough to keep the stop pressed (its reaction
+``mu_i > 0`` falls by less than ``mu_i``). A bumper's stiffness ``k`` is in ``H``
+already (the equilibrium's Hessian includes the bumper's energy).
+
 Any ``Jc`` that differs by a combination of the rows of ``d phi / d qt`` gives the
 same ``C`` (``S`` annihilates them), so the point Jacobian of the opened tree mapped
 to paper coordinates is a valid contact Jacobian; for P it is ``[0 | I | 0]``.
@@ -40,10 +46,12 @@ from rmin_pin.control.computed_torque import ComputedTorqueGains
 from rmin_pin.core.coordinates import generalized_coordinates as qg_of
 from rmin_pin.core.coordinates import paper_coordinate_names, tree_of_paper_jacobian
 from rmin_pin.core.robot import PointForce, Robot
+from rmin_pin.core.stop import STOP_SIGNS, bumper_terms, stop_geometry
 from rmin_pin.dynamics.reduced import reduced_dynamics
 from rmin_pin.errors import ConvergenceError, SingularityError
 from rmin_pin.statics.equilibrium import Equilibrium, fivebar_like_guess, kernel_basis
 from rmin_pin.statics.kinematostatics import check_equilibrium
+from rmin_pin.statics.stop import locked_constraint_jacobian
 
 __all__ = [
     "XI",
@@ -245,7 +253,7 @@ def softness(robot: Robot, eq: Equilibrium, Kp: np.ndarray | None = None) -> Sof
     H = eq.hessian[np.ix_(order, order)].copy()
     H[-2:, -2:] += Kp
     H = 0.5 * (H + H.T)
-    Jt = eq.constraint_jacobian[:, order]
+    Jt = locked_constraint_jacobian(eq)[:, order]  # with the joints on a rigid stop
     Z = kernel_basis(Jt)
     Hr = Z.T @ H @ Z
     Hr = 0.5 * (Hr + Hr.T)
@@ -422,6 +430,9 @@ def deflected_equilibrium(
     in all paper coordinates (qa free): ``grad_x L + [Kp (qa - qv) - tau_0; 0] = 0``,
     ``phi = 0``, with exact derivatives (:meth:`Robot.lagrangian_terms`). Independent of
     the softness formula, it is the finite-difference oracle of :func:`contact_stiffness`.
+    With a mechanical stop: the joints resting on a rigid stop at ``eq`` stay locked
+    (``s_i q_i3 = theta_s``, one multiplier each; for forces that keep the stop pressed)
+    and a bumper's energy (:func:`rmin_pin.core.stop.bumper_terms`) joins ``U``.
 
     Raises
     ------
@@ -434,24 +445,43 @@ def deflected_equilibrium(
     n = robot.n
     qv, tau0 = eq.qa.copy(), eq.motor_torques.copy()
     x, lam = eq.x.copy(), eq.lam.copy()
-    K = np.zeros((n + 4, n + 4))
-    F = np.empty(n + 4)
+    stop = stop_geometry(robot)
+    # joints locked on a rigid stop: rows s_i (q_i3 - s_i theta_s) = 0, multipliers -mu_i
+    locks = [] if stop is None or not stop.rigid else [i for i in (0, 1) if eq.stop_active[i]]
+    nl = len(locks)
+    nu = -np.asarray(eq.stop_torques)[locks] if nl else np.zeros(0)
+    K = np.zeros((n + 4 + nl, n + 4 + nl))
+    F = np.empty(n + 4 + nl)
+    for j, i in enumerate(locks):
+        c = stop.paper_index[i]
+        K[c, n + 4 + j] = K[n + 4 + j, c] = STOP_SIGNS[i]
     norm = math.inf
     for it in range(max_iter + 1):
         t = robot.lagrangian_terms(x, lam, eq.payload, forces)
         F[:n] = t.gradient
         F[0:2] += Kp @ (x[0:2] - qv) - tau0
-        F[n:] = t.phi
+        F[n : n + 4] = t.phi
+        K[:n, :n] = t.hessian
+        if stop is not None and not stop.rigid:
+            i13, i23 = stop.paper_index
+            _, g, h = bumper_terms(stop, x[i13], x[i23])
+            F[[i13, i23]] += g
+            K[i13, i13] += h[0]
+            K[i23, i23] += h[1]
+        for j, i in enumerate(locks):
+            c = stop.paper_index[i]
+            F[c] += STOP_SIGNS[i] * nu[j]
+            F[n + 4 + j] = STOP_SIGNS[i] * x[c] - stop.angle
         norm = float(np.max(np.abs(F)))
         if norm < tol:
             return Deflection(x=x, lam=lam, iterations=it, residual=norm)
-        K[:n, :n] = t.hessian
         K[0:2, 0:2] += Kp
-        K[:n, n:] = t.jacobian.T
-        K[n:, :n] = t.jacobian
+        K[:n, n : n + 4] = t.jacobian.T
+        K[n : n + 4, :n] = t.jacobian
         d = np.linalg.solve(K, -F)
         x = x + d[:n]
-        lam = lam + d[n:]
+        lam = lam + d[n : n + 4]
+        nu = nu + d[n + 4 :]
     raise ConvergenceError(
         f"{robot.name}: Newton on the controlled equilibrium (Eq. C2) did not converge "
         f"(residual {norm:.3e} after {max_iter} iterations)"

@@ -12,6 +12,8 @@ One module per job:
 * :mod:`~rmin_pin.statics.solver`: what the solvers reuse per robot (kept here, not
   on the robot);
 * :mod:`~rmin_pin.statics.structure`: R-Min and five-bar, one structure object each;
+* :mod:`~rmin_pin.statics.stop`: the mechanical stop of Sec. 5.3 (active-set Newton
+  for a rigid stop, the bumper's energy);
 * :mod:`~rmin_pin.statics.kinematostatics`: Eqs. (7)-(10), singularities, point
   velocities;
 * :mod:`~rmin_pin.statics.continuation` and :mod:`~rmin_pin.statics.workspace`: the

@@ -228,20 +228,26 @@ class _Grid:
             return _Outcome(_NOEQ if seed is None else _TYPE1)
         ks = kinemato_static(robot, eq)
         labels = eq.violations
+        # the signs of det G_PD, det G_AD are continuous on one active set of the
+        # mechanical stop (statics.stop): the matrices change rows when a joint lands on
+        # its stop or leaves it, so their signs are compared on one active set only,
+        # and a cold solve with a joint on the stop is judged by its stability alone
         if seed is not None:
             k = self.n_angles
+            same = eq.stop_active == seed.eq.stop_active
             if _angle_jump(eq.x[:k], seed.eq.x[:k]) > JUMP_TOL:
                 return _Outcome(_TYPE1, eq, ks, labels)  # Newton left the branch
-            if not eq.stable or ks.det_PD * seed.ks.det_PD <= 0:
+            if not eq.stable or (same and ks.det_PD * seed.ks.det_PD <= 0):
                 return _Outcome(_TYPE2, eq, ks, labels)  # stability lost
-            if ks.det_AD * seed.ks.det_AD <= 0:
+            if same and ks.det_AD * seed.ks.det_AD <= 0:
                 return _Outcome(_TYPE1, eq, ks, labels)  # other sheet of a fold
         else:
+            free = not any(eq.stop_active)
             if not eq.stable:
                 return _Outcome(_UNSTABLE, eq, ks, labels)
-            if ks.det_PD <= 0:
+            if free and ks.det_PD <= 0:
                 return _Outcome(_TYPE2, eq, ks, labels)
-            if ks.det_AD <= 0:
+            if free and ks.det_AD <= 0:
                 return _Outcome(_TYPE1, eq, ks, labels)
         if labels:
             return _Outcome(_BY_LABEL[labels[0]], eq, ks, labels)

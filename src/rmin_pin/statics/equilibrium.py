@@ -26,6 +26,7 @@ import numpy as np
 from scipy.linalg.lapack import dgesv
 
 from rmin_pin.core.robot import PointForce, Robot, _check_vector
+from rmin_pin.core.stop import STOP_SIGNS
 from rmin_pin.core.working_mode import (
     canonical_angles,
     classify_working_mode,
@@ -36,6 +37,13 @@ from rmin_pin.errors import NoEquilibriumError
 from rmin_pin.statics.newton import MAX_ITER, TOL, NewtonSolution, newton_kkt, solve_kkt
 from rmin_pin.statics.solver import NewtonBlocks, StaticsSolver, statics_solver
 from rmin_pin.statics.stability import is_stable, kernel_basis, reduced_hessian_eigenvalues
+from rmin_pin.statics.stop import (
+    BumperKKT,
+    StopState,
+    active_constraint_jacobian,
+    solve_with_stops,
+    stopped_legs_guess,
+)
 
 __all__ = [
     "Equilibrium",
@@ -93,6 +101,14 @@ class Equilibrium:
         Hessian of L w.r.t. all paper coordinates x at the solution (n x n).
     constraint_jacobian : numpy.ndarray
         d phi / d x at the solution (4 x n).
+    stop_active : tuple of bool
+        Leg 1, leg 2 resting on a rigid mechanical stop (Sec. 5.3,
+        :mod:`rmin_pin.statics.stop`): then ``|q_i3| = theta_s`` and the joint is
+        locked for the stability (Eq. 6), kinemato-static and stiffness models.
+    stop_torques : numpy.ndarray or None
+        Reaction torques ``mu_i >= 0`` of the stops on links (i, 3) [N m] (rigid: the
+        multipliers of ``s_i q_i3 >= theta_s``; bumper: ``k max(0, theta_s - s_i
+        q_i3)``); ``None`` for a design without a stop.
     """
 
     robot: str
@@ -112,6 +128,8 @@ class Equilibrium:
     forces: tuple[PointForce, ...] = field(default=())
     hessian: np.ndarray | None = field(default=None, repr=False)
     constraint_jacobian: np.ndarray | None = field(default=None, repr=False)
+    stop_active: tuple[bool, bool] = (False, False)
+    stop_torques: np.ndarray | None = None
     #: the solver's KKT system at the solution, in tree order (variables, kkt_matrix),
     #: read through :func:`kkt_state`; not an init argument, so
     #: :func:`dataclasses.replace` drops it
@@ -143,13 +161,28 @@ class Equilibrium:
             "violations": list(self.violations),
             "iterations": self.iterations,
             "residual": self.residual,
+        } | self._stop_dict()
+
+    def _stop_dict(self) -> dict:
+        """The stop's entries of :meth:`as_dict` (none for a design without a stop)."""
+        if self.stop_torques is None:
+            return {}
+        return {
+            "stop_active": [bool(a) for a in self.stop_active],
+            "stop_torques": self.stop_torques.tolist(),
         }
 
 
 def _equilibrium(
-    robot: Robot, solver: StaticsSolver, sol: NewtonSolution, payload, forces
+    robot: Robot,
+    solver: StaticsSolver,
+    sol: NewtonSolution,
+    payload,
+    forces,
+    stop: StopState | None = None,
 ) -> Equilibrium:
-    """Build the :class:`Equilibrium` of a converged Newton solution (tree order)."""
+    """Build the :class:`Equilibrium` of a converged Newton solution (tree order);
+    ``stop`` is the state of the mechanical stop, if the design has one."""
     n, k, nd = robot.n, robot.n_per_leg, robot.nd
     (hessian_flat, jacobian_flat, hessian_qdp_flat, jacobian_qdp_flat, paper_of_tree,
      tree_legs_of_paper) = solver.paper  # fmt: skip
@@ -158,7 +191,16 @@ def _equilibrium(
     violations, theta = classify_working_mode(solver.working_mode, xl)
     # in tree order the qdp block is [q12, q13, q22, q23, x, z] (or [q12, q22, x, z]),
     # the paper's order: Eqs. (5)-(6) directly on it
-    if sol.eigenvalues is not None:
+    if stop is not None and any(stop.active):
+        # Eq. (6) on the kernel of the active constraints: the stopped joints are locked
+        qdp_index = [i - 2 for i in solver.stop.paper_index]  # q13, q23 in qdp
+        J_active = active_constraint_jacobian(
+            kkt_matrix.take(jacobian_qdp_flat), stop.active, qdp_index
+        )
+        eigl = reduced_hessian_eigenvalues(
+            kkt_matrix.take(hessian_qdp_flat), J_active, structured=False
+        ).tolist()
+    elif sol.eigenvalues is not None:
         eigl = list(sol.eigenvalues)
     else:
         eigl = reduced_hessian_eigenvalues(
@@ -189,6 +231,8 @@ def _equilibrium(
         forces,
         kkt_matrix.take(hessian_flat),  # hessian
         kkt_matrix.take(jacobian_flat),  # constraint_jacobian
+        (False, False) if stop is None else stop.active,  # stop_active
+        None if stop is None else np.array(stop.torques),  # stop_torques
     )
     object.__setattr__(eq, "_kkt", (sol.variables, kkt_matrix))
     return eq
@@ -269,6 +313,13 @@ def _start(robot: Robot, solver: StaticsSolver, guess, fixed: str, value: np.nda
         if guess.robot != robot.name:
             raise ValueError(f"guess is an equilibrium of {guess.robot!r}, not of {robot.name!r}")
         if guess.hessian is not None:
+            if solver.stop is not None and any(guess.stop_active):
+                # continue on the active set of the guess: its stopped joints stay locked
+                stop, on = solver.stop, guess.stop_active
+                locked = tuple(t for t, a in zip(stop.tree_index, on, strict=True) if a)
+                bounds = [stop.bound(i) for i in (0, 1) if on[i]]
+                blocks = solver.locked_blocks(fixed, locked)
+                return _predict(blocks, guess, robot, np.concatenate([value, bounds]))
             return _predict(solver.blocks(fixed), guess, robot, value)
     layout = solver.layout
     n = layout.n
@@ -276,7 +327,11 @@ def _start(robot: Robot, solver: StaticsSolver, guess, fixed: str, value: np.nda
     if guess is None or exact:
         # the five-bar's closed form is exact: no need of a guess
         key = "qa" if fixed == "qa" else "p"
-        x0 = fivebar_like_guess(robot, legs=solver.legs, **{key: value})
+        if solver.stop is not None and solver.stop.angle > 0.0:
+            # both joints on the stop (exact if both stay there)
+            x0 = stopped_legs_guess(robot, solver.legs, solver.stop, **{key: value})
+        else:
+            x0 = fivebar_like_guess(robot, legs=solver.legs, **{key: value})
         z[:n] = x0[layout.x_of_tree]
         return z
     if isinstance(guess, Equilibrium):
@@ -313,8 +368,11 @@ def _solve(robot, fixed, value, guess, payload, forces, check_working_mode, tol,
     solver = statics_solver(robot)
     z = _start(robot, solver, guess, fixed, value)
     blocks = solver.forward if fixed == "qa" else solver.inverse
-    sol = newton_kkt(robot, solver.kkt(robot, forces), blocks, z, payload, tol, max_iter)
-    eq = _equilibrium(robot, solver, sol, payload, forces)
+    if solver.stop is None:
+        sol = newton_kkt(robot, solver.kkt(robot, forces), blocks, z, payload, tol, max_iter)
+        eq = _equilibrium(robot, solver, sol, payload, forces)
+    else:
+        eq = _solve_stopped(robot, solver, fixed, z, guess, payload, forces, tol, max_iter)
     if check_working_mode and eq.violations:
         unit = "rad" if fixed == "qa" else "m"
         raise NoEquilibriumError(
@@ -324,6 +382,43 @@ def _solve(robot, fixed, value, guess, payload, forces, check_working_mode, tol,
             f"p = {np.round(eq.p, 4).tolist()})"
         )
     return eq
+
+
+def _solve_stopped(robot, solver, fixed, z, guess, payload, forces, tol, max_iter):
+    """Newton on Eq. (4) with the mechanical stop (:mod:`rmin_pin.statics.stop`): the
+    active-set method for a rigid stop, the bumper's energy in ``U`` otherwise."""
+    stop = solver.stop
+    system = solver.kkt(robot, forces)
+    if stop.rigid:
+        if isinstance(guess, Equilibrium):
+            active = guess.stop_active
+        elif guess is None:  # the start is on the stops (theta_s > 0) or straight
+            active = (stop.angle > 0.0, stop.angle > 0.0)
+        else:
+            active = None  # the joints that the given x puts past the stops
+        sol, state = solve_with_stops(
+            robot, solver, system, stop, fixed, z, active, payload, tol, max_iter
+        )
+    else:
+        blocks = solver.forward if fixed == "qa" else solver.inverse
+        before = 0  # iterations of the start
+        if guess is None:
+            # start: the rigid stop's equilibrium, each joint pressed into its bumper
+            # by mu_i / k (first order): Newton then stays on one side of the kink
+            on = (stop.angle > 0.0, stop.angle > 0.0)
+            rigid, state = solve_with_stops(
+                robot, solver, system, stop, fixed, z, on, payload, tol, max_iter
+            )
+            z, before = rigid.variables, rigid.iterations
+            for i, t in enumerate(stop.tree_index):
+                z[t] -= STOP_SIGNS[i] * state.torques[i] / stop.stiffness
+        system = BumperKKT(system, stop, robot.n, robot.n_per_leg)
+        sol = newton_kkt(robot, system, blocks, z, payload, tol, max_iter)
+        sol = sol._replace(iterations=before + sol.iterations)
+        t13, t23 = stop.tree_index
+        g = stop.gaps(sol.variables[t13], sol.variables[t23])
+        state = StopState((False, False), tuple(stop.stiffness * max(0.0, -gi) for gi in g))
+    return _equilibrium(robot, solver, sol, payload, forces, state)
 
 
 def forward_geometrico_static(

@@ -18,10 +18,12 @@ from the exact Hessian of L and the exact constraint Jacobian that an
 :class:`~rmin_pin.statics.equilibrium.Equilibrium` carries (Pinocchio, no finite differences).
 
 Sizes: R-Min has ``qdp`` in R^6 and 4 constraints, so ``Z`` is 6 x 2 and ``G_PD``,
-``G_AD`` are 6 x 6. The five-bar (``qd = [q12, q22]``) has ``qdp`` in R^4 and 4
-constraints: ``Z`` has no column, ``A, P, D`` reduce to the constraint rows and the
-singularities are the classical serial (type 1, ``G_AD``) and parallel (type 2,
-``G_PD``) ones.
+``G_AD`` are 6 x 6. A joint resting on a rigid mechanical stop (Sec. 5.3,
+:mod:`rmin_pin.statics.stop`) is locked: its row ``s_i e_qi3`` joins the constraints,
+``Z`` loses a column per stopped joint and Eq. (8) keeps six rows (``q_i3' = 0``). The
+five-bar (``qd = [q12, q22]``) has ``qdp`` in R^4 and 4 constraints: ``Z`` has no
+column, ``A, P, D`` reduce to the constraint rows and the singularities are the
+classical serial (type 1, ``G_AD``) and parallel (type 2, ``G_PD``) ones.
 
 Singularities (Sec. 3.1.2): type 1 where ``G_AD`` is singular (IKSM degenerate,
 workspace boundaries), type 2 where ``G_PD`` is singular (FKSM degenerate; for R-Min
@@ -61,6 +63,7 @@ from rmin_pin.robots.configurations import (
     impact_configuration,
 )
 from rmin_pin.statics.equilibrium import Equilibrium, inverse_geometrico_static
+from rmin_pin.statics.stop import locked_constraint_jacobian
 
 __all__ = [
     "SINGULARITY_TOL",
@@ -317,7 +320,8 @@ def kinemato_static(
     if not (math.isfinite(tol) and 0.0 <= tol < 1.0):
         raise ValueError(f"tol must be in [0, 1), got {tol}")
     n, nd = robot.n, robot.nd
-    H, J = eq.hessian, eq.constraint_jacobian
+    # the closure and, on a rigid mechanical stop, the locked joints (statics.stop)
+    H, J = eq.hessian, locked_constraint_jacobian(eq)
     Z = _kernel(J[:, 2:])  # ker(d phi / d qdp)
     # rows of Eq. (8) for every coordinate: [Z^T D_x h; D_x phi], h = grad_qdp L
     M = np.vstack([Z.T @ H[2:, :], J])

@@ -50,7 +50,9 @@ def newton_kkt(
     """Newton's method on Eq. (4) in tree order, the unknowns of ``blocks`` free.
 
     ``variables = [x_tree; lam]`` is the start (modified in place); ``lam = nan`` asks
-    for the least-squares multipliers at ``x_tree``.
+    for the least-squares multipliers at ``x_tree``. With joints locked on a mechanical
+    stop (``blocks`` from :meth:`StaticsSolver.locked_blocks`) the residual norm is
+    taken over the remaining equations (the locked rows hold the stop's reaction).
 
     Raises
     ------
@@ -63,6 +65,7 @@ def newton_kkt(
     n = robot.n
     kkt_matrix, residual, evaluate = system.kkt_matrix, system.residual, system.evaluate
     z = variables
+    locked = len(blocks.fixed) > 2  # stopped joints held too: norm over the equations
     if math.isnan(z[n]):
         z[n:] = 0.0
         try:
@@ -85,6 +88,8 @@ def newton_kkt(
             norm = evaluate(z, payload)
         except ZeroDivisionError:  # P on the pivot A of the preload bar (rho = 0)
             norm = math.nan
+        if locked:
+            norm = float(np.abs(residual.take(equations)).max())
         if norm < tol:
             eig = system.reduced_hessian_eigenvalues()
             return NewtonSolution(z, kkt_matrix.copy(), residual.copy(), it, norm, eig)

@@ -13,7 +13,7 @@ with it.
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from operator import itemgetter
 from typing import NamedTuple
 
@@ -21,6 +21,7 @@ import numpy as np
 
 from rmin_pin.core.layout import TreeLayout
 from rmin_pin.core.robot import PointForce, Robot
+from rmin_pin.core.stop import StopGeometry, stop_geometry
 from rmin_pin.core.working_mode import LegGeometry, WorkingModeBounds, working_mode_bounds
 from rmin_pin.statics.kkt import GeneralKKT, PlanarKKT, flat_indices, planar_kkt
 from rmin_pin.statics.structure import Structure, structure_of
@@ -57,8 +58,13 @@ class PaperBlocks(NamedTuple):
     tree_legs_of_paper: itemgetter  #: x list -> the leg coordinates of x_tree
 
 
-def newton_blocks(layout: TreeLayout, fixed: str) -> NewtonBlocks:
+def newton_blocks(layout: TreeLayout, fixed: str, locked: tuple[int, ...] = ()) -> NewtonBlocks:
     """The :class:`NewtonBlocks` of the forward (``fixed="qa"``) or inverse (``"p"``) model.
+
+    ``locked`` are tree indices of passive coordinates held as well (the joints resting
+    on a rigid mechanical stop, :mod:`rmin_pin.statics.stop`): their rows of ``h`` leave
+    the equations (their residual is the stop's reaction) and they join the fixed set,
+    after ``qa`` or ``p``.
 
     Raises
     ------
@@ -74,6 +80,10 @@ def newton_blocks(layout: TreeLayout, fixed: str) -> NewtonBlocks:
         unknowns, fixed_idx = np.arange(m), np.array([m, m + 1])
     else:
         raise ValueError(f"fixed must be 'qa' or 'p', got {fixed!r}")
+    if locked:
+        rows = np.setdiff1d(rows, locked)
+        unknowns = np.setdiff1d(unknowns, locked)
+        fixed_idx = np.concatenate([fixed_idx, np.asarray(locked, dtype=int)])
     lam = np.arange(n, n + 4)
     equations = np.concatenate([rows, lam])
     unknowns = np.concatenate([unknowns, lam])
@@ -127,6 +137,9 @@ class StaticsSolver:
         Geometry of the straight-leg guess (Fig. 2(a)).
     working_mode : WorkingModeBounds
         Bounds of inequalities (11)-(16).
+    stop : StopGeometry or None
+        The mechanical stop between links (i, 2) and (i, 3) (Sec. 5.3), if the design
+        has one (:mod:`rmin_pin.statics.stop`).
     """
 
     robot_name: str
@@ -138,6 +151,22 @@ class StaticsSolver:
     paper: PaperBlocks
     legs: LegGeometry
     working_mode: WorkingModeBounds
+    stop: StopGeometry | None = None
+    #: :class:`NewtonBlocks` with stopped joints locked, keyed ``(fixed, locked)``,
+    #: built on first use by :meth:`locked_blocks`
+    _locked: dict = field(default_factory=dict, repr=False)
+
+    def locked_blocks(self, fixed: str, locked: tuple[int, ...]) -> NewtonBlocks:
+        """The :class:`NewtonBlocks` of ``fixed`` with the tree coordinates ``locked``
+        held too (joints resting on a rigid stop); :meth:`blocks` when none is."""
+        if not locked:
+            return self.blocks(fixed)
+        try:
+            return self._locked[fixed, locked]
+        except KeyError:
+            self.blocks(fixed)  # ValueError for an unknown fixed set
+        out = self._locked[fixed, locked] = newton_blocks(self.layout, fixed, locked)
+        return out
 
     def blocks(self, fixed: str) -> NewtonBlocks:
         """The :class:`NewtonBlocks` of ``fixed`` (``"qa"`` or ``"p"``).
@@ -188,6 +217,7 @@ def statics_solver(robot: Robot) -> StaticsSolver:
         paper=_paper_blocks(layout, forward),
         legs=bounds.legs,
         working_mode=bounds,
+        stop=stop_geometry(robot),
     )
     _SOLVERS[robot] = solver
     return solver

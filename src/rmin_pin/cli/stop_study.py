@@ -1,0 +1,61 @@
+"""``rmin-pin stop-study``: the mechanical stop between links i2 and i3 (issue 13, Sec. 5.3)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from rmin_pin.files import output_directory
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "stop-study",
+        help="R-Min with a mechanical stop at each theta_s: torques, area, kr, m_eff",
+        description="For the base design without a stop, with a stop at each --angles and "
+        "for the five-bar: static motor torques and stop reactions at Table 4's "
+        "configurations, the torque-limited workspace area, kr and m_eff at P and at O23 "
+        "along theta_c; with --impacts the peak IFMD forces (the impact plant does not "
+        "model the stop yet: marked in the JSON). Writes stop_study_<robot>.json and "
+        "stop_study_<robot>.png under --out.",
+    )
+    p.add_argument("--robot", default="rmin", help="base design (rmin, rmin_plus or a file)")
+    p.add_argument(
+        "--angles",
+        nargs="+",
+        type=float,
+        default=[0, 5, 10, 15, 20, 25, 30],
+        metavar="DEG",
+        help="stop angles theta_s [deg]",
+    )
+    p.add_argument("--kind", choices=("rigid", "bumper"), default="rigid")
+    p.add_argument("--resolution", type=float, default=0.01, help="workspace grid step [m]")
+    p.add_argument("--impacts", action="store_true", help="simulate the IFMD impacts (slow)")
+    p.add_argument("--speed", type=float, default=1.0, help="impact speed [m/s]")
+    p.add_argument("--no-fivebar", action="store_true", help="leave the five-bar out")
+    p.add_argument("--out", default="stop_study", help="output directory")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from rmin_pin.explore.stop_study import stop_study
+    from rmin_pin.viz.plots_stop import stop_study_figure
+
+    out = output_directory(args.out)
+    study = stop_study(
+        args.robot,
+        args.angles,
+        kind=args.kind,
+        resolution=args.resolution,
+        impacts=args.impacts,
+        speed=args.speed,
+        fivebar=not args.no_fivebar,
+    )
+    record = study.as_dict() | {"table": study.table()}
+    name = Path(study.base).stem
+    (out / f"stop_study_{name}.json").write_text(json.dumps(record, indent=1))
+    stop_study_figure(record, out / f"stop_study_{name}.png")
+    for row in study.table():
+        print(json.dumps(row))
+    return 0

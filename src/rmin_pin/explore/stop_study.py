@@ -1,0 +1,247 @@
+"""The mechanical-stop study (issue 13, Sec. 5.3): R-Min against the stop angle theta_s.
+
+Sec. 5.3 proposes a stop between links (i, 2) and (i, 3) "hindering the alignment of
+these two links" to lower the stiffness and the impact force at the end-effector, at
+the price of a higher stiffness and force at O23. For a base design (R-Min or R-Min+)
+without a stop and with a stop at each ``theta_s``, and for the five-bar beside, this
+study computes
+
+* the static motor torques and the stop's reaction torques at the four configurations
+  of Table 4 (inverse geometrico-static model with the stop, Eqs. 2-6), and whether each
+  is inside the torque-limited workspace;
+* the torque-limited workspace area (Sec. 3.2);
+* ``kr`` (Appendix C) and ``m_eff`` (Annex A, motors free) along ``theta_c`` of each
+  configuration, at P and at the distal contact point (O23, mid-link (2, 2) for the
+  five-bar); a joint on a rigid stop is locked in both;
+* optionally (``impacts=True``) the peak IFMD forces of Sec. 5.2 (head, leg, belly) at
+  Cp/Sp and Co/So through :func:`rmin_pin.impact.scenario.simulate_impact`. Until the
+  impact plant models the stop (a colleague's part of the issue), these columns are the
+  impacts of the design *without* its stop acting during the impact: the record marks
+  them ``"impact_plant_models_stop": false``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rmin_pin.core.robot import Robot, load
+from rmin_pin.errors import RMinError
+from rmin_pin.explore.metrics import check_configuration, finite_or_none, workspace_metric
+from rmin_pin.explore.settings import BODIES, CONFIGURATIONS
+from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS, contact_point
+from rmin_pin.robots.parameters import RobotParameters
+from rmin_pin.robots.registry import design_of
+from rmin_pin.safety.effective_mass import effective_mass
+from rmin_pin.safety.stiffness import contact_stiffness
+
+__all__ = [
+    "DEFAULT_ANGLES",
+    "IMPACT_PLANT_MODELS_STOP",
+    "StopStudy",
+    "stop_design",
+    "stop_study",
+    "study_record",
+]
+
+DEFAULT_ANGLES = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)  #: theta_s [deg] of the issue
+
+#: The impact plant (``rmin_pin.impact``) does not model the stop yet: the impact
+#: columns of a stopped design are its impacts with the stop not acting.
+IMPACT_PLANT_MODELS_STOP = False
+
+
+def stop_design(
+    base: str | RobotParameters, angle_deg: float | None, kind: str = "rigid"
+) -> RobotParameters:
+    """The design ``base`` with a stop at ``angle_deg`` [deg] (``None``: without a stop)."""
+    if angle_deg is None:
+        return design_of(base)
+    return design_of(base, {"stop.angle_deg": float(angle_deg), "stop.kind": kind})
+
+
+def _reason(exc: Exception) -> str:
+    return f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+
+
+def _contact(robot: Robot, eq, point: str, theta_c: float) -> dict:
+    """kr [N/m] and m_eff [kg] at ``point`` along theta_c, or the reason why not."""
+    try:
+        kr = contact_stiffness(robot, eq, point).along(theta_c)
+        m = effective_mass(robot, eq, point, theta_c, "free").mass
+    except RMinError as exc:
+        return {"point": point, "kr_N_per_m": None, "m_eff_kg": None, "reason": _reason(exc)}
+    return {
+        "point": point,
+        "kr_N_per_m": finite_or_none(kr),
+        "m_eff_kg": finite_or_none(m),
+        "reason": None,
+    }
+
+
+def _impact(design: RobotParameters, config: str, body: str, speed: float) -> dict:
+    from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+
+    scenario = ImpactScenario(robot=design, config=config, body=body, speed=speed)
+    try:
+        res = simulate_impact(scenario)
+    except RMinError as exc:
+        return {"peak_force_N": None, "reason": _reason(exc)}
+    return {"peak_force_N": float(res.peak_force), "reason": None}
+
+
+def study_record(
+    design: RobotParameters,
+    resolution: float = 0.01,
+    impacts: bool = False,
+    speed: float = 1.0,
+    bodies: tuple[str, ...] = BODIES,
+) -> dict:
+    """One design of the study as a JSON-friendly record (module notes).
+
+    Parameters
+    ----------
+    design : RobotParameters
+        The design (with or without ``stop``).
+    resolution : float
+        Grid step of the workspace map [m].
+    impacts : bool
+        Simulate the IFMD impacts (minutes per design).
+    speed : float
+        End-effector speed at impact [m/s].
+    """
+    robot = load(design)
+    stop = design.stop
+    record: dict = {
+        "design": robot.name,
+        "design_hash": robot.design_hash,
+        "underactuated": robot.underactuated,
+        "theta_s_deg": None if stop is None else stop.angle_deg,
+        "stop_kind": None if stop is None else stop.kind,
+        **workspace_metric(robot, resolution),
+        "configurations": {},
+    }
+    for c in CONFIGURATIONS:
+        cfg = IMPACT_CONFIGURATIONS[c]
+        chk = check_configuration(robot, c)
+        eq = chk.equilibrium
+        entry: dict = {"inside": bool(chk.inside), "reason": chk.reason}
+        if eq is not None:
+            entry |= {
+                "qd_deg": np.degrees(eq.qd).tolist(),
+                "motor_torques_Nm": eq.motor_torques.tolist(),
+                "stop_active": [bool(a) for a in eq.stop_active],
+                "stop_torques_Nm": None if eq.stop_torques is None else eq.stop_torques.tolist(),
+                "stable": bool(eq.stable),
+            }
+            distal = contact_point(robot, IMPACT_CONFIGURATIONS["Co"])  # O23 or mid (2, 2)
+            entry["P"] = _contact(robot, eq, "P", cfg.theta_c)
+            entry["distal"] = _contact(robot, eq, distal, cfg.theta_c)
+        record["configurations"][c] = entry
+    if impacts:
+        record["impact_speed_m_s"] = speed
+        record["impact_plant_models_stop"] = IMPACT_PLANT_MODELS_STOP or stop is None
+        record["impacts"] = {
+            f"{c}.{b}": _impact(design, c, b, speed) for c in CONFIGURATIONS for b in bodies
+        }
+    return record
+
+
+@dataclass(frozen=True)
+class StopStudy:
+    """The study of one base design: without a stop, with each theta_s, and the five-bar.
+
+    Attributes
+    ----------
+    base : str
+        The base design's name (``"rmin"``, ``"rmin_plus"``).
+    angles_deg : tuple of float
+        theta_s [deg].
+    kind : str
+        ``"rigid"`` or ``"bumper"``.
+    free : dict
+        The record of the design without a stop (:func:`study_record`).
+    stopped : tuple of dict
+        One record per angle.
+    fivebar : dict or None
+        The five-bar's record.
+    """
+
+    base: str
+    angles_deg: tuple[float, ...]
+    kind: str
+    free: dict
+    stopped: tuple[dict, ...]
+    fivebar: dict | None
+
+    def as_dict(self) -> dict:
+        return {
+            "base": self.base,
+            "angles_deg": list(self.angles_deg),
+            "kind": self.kind,
+            "free": self.free,
+            "stopped": list(self.stopped),
+            "fivebar": self.fivebar,
+        }
+
+    def table(self) -> list[dict]:
+        """The summary rows: theta_s, area, kr and m_eff at P (Cp) and at the distal
+        contact point (Co), the stop reactions at Co and Cp (one row per design)."""
+        rows = []
+        records = [("none", self.free)]
+        records += [(f"{a:g}", r) for a, r in zip(self.angles_deg, self.stopped, strict=True)]
+        if self.fivebar is not None:
+            records.append(("five-bar", self.fivebar))
+        for label, rec in records:
+            co, cp = rec["configurations"]["Co"], rec["configurations"]["Cp"]
+            rows.append(
+                {
+                    "theta_s_deg": label,
+                    "area_m2": rec["workspace.area_m2"],
+                    "kr_P_Cp": cp.get("P", {}).get("kr_N_per_m"),
+                    "m_eff_P_Cp": cp.get("P", {}).get("m_eff_kg"),
+                    "kr_O23_Co": co.get("distal", {}).get("kr_N_per_m"),
+                    "m_eff_O23_Co": co.get("distal", {}).get("m_eff_kg"),
+                    "mu_Co": (co.get("stop_torques_Nm") or [None])[0],
+                    "mu_Cp": (cp.get("stop_torques_Nm") or [None])[0],
+                    "max_torque_Co": _max_abs(co.get("motor_torques_Nm")),
+                    "max_torque_Cp": _max_abs(cp.get("motor_torques_Nm")),
+                }
+            )
+        return rows
+
+
+def _max_abs(values) -> float | None:
+    return None if values is None else max(abs(v) for v in values)
+
+
+def stop_study(
+    base: str = "rmin",
+    angles_deg=DEFAULT_ANGLES,
+    kind: str = "rigid",
+    resolution: float = 0.01,
+    impacts: bool = False,
+    speed: float = 1.0,
+    fivebar: bool = True,
+    bodies: tuple[str, ...] = BODIES,
+) -> StopStudy:
+    """The stop study of ``base`` over ``angles_deg`` (module notes).
+
+    Raises
+    ------
+    ParameterError
+        An angle that the design refuses (negative, or beyond the working mode (14)).
+    """
+    angles = tuple(float(a) for a in angles_deg)
+    for a in angles:
+        if not math.isfinite(a):
+            raise ValueError(f"stop angles must be finite, got {a}")
+    designs = [stop_design(base, a, kind) for a in angles]  # validated before any work
+    kw = {"resolution": resolution, "impacts": impacts, "speed": speed, "bodies": bodies}
+    free = study_record(stop_design(base, None), **kw)
+    stopped = tuple(study_record(d, **kw) for d in designs)
+    five = study_record(stop_design("fivebar", None), **kw) if fivebar else None
+    name = base if isinstance(base, str) else base.name
+    return StopStudy(name, angles, kind, free, stopped, five)
