@@ -13,6 +13,7 @@ nav:
   - Dynamics: dynamics.md
   - Viewer: viewer.md
   - Impacts: impact.md
+  - Mechanical stop: stop.md
   - Design studies: explore.md
   - Export (MuJoCo, YAML): export.md
   - API reference: api.md
