@@ -187,6 +187,8 @@ def test_pareto_and_curves_figures(tmp_path):
         "workspace.area_m2": rng.uniform(0.2, 0.4, n + 3),
         "design.spring.stiffness": [*np.linspace(50, 400, n), 111.2, 239.2, np.nan],
     })
-    assert plot_pareto(df, tmp_path / "p.png").stat().st_size > 10_000
-    path = plot_parameter_curves(df, "spring.stiffness", ["workspace.area_m2"], tmp_path / "c.png")
+    plot_pareto(df, tmp_path / "p.png")
+    assert (tmp_path / "p.png").stat().st_size > 10_000
+    path = tmp_path / "c.png"
+    plot_parameter_curves(df, "spring.stiffness", ["workspace.area_m2"], path)
     assert path.stat().st_size > 5_000

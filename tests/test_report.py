@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 from rmin_pin.report import write_report
+from rmin_pin.report.builder import ReportSettings
 from rmin_pin.report.provenance import markdown_tables
 
 
@@ -36,9 +37,58 @@ def test_report_tiny_produces_every_listed_figure(tmp_path):
     first = list(csv.reader((out / csvs[0]).open()))
     assert first == [[c.replace("`", "").replace("**", "") for c in row]
                      for row in markdown_tables(index)[0]]
+    # Table 4's θi: the paper's column holds the released values, in the order of Table 4
+    from importlib import resources
+
+    theta = json.loads(
+        resources.files("rmin_pin").joinpath("data/published_values.json").read_text()
+    )["table4_theta_i_deg"]
+    t = next(t for t in markdown_tables(index) if "paper θi [deg]" in t[0])
+    expected = [(c, f"{v:g}") for c, v in theta.items() if not c.startswith("_")]
+    assert [(row[0], row[2]) for row in t[1:]] == expected
     record = json.loads((out / "provenance.json").read_text())
     assert record["version"] and record["pin"] and record["settings"]["quick"] is True
     assert record["sections"] == names
+
+
+def test_report_tiny_sets_the_paper_beside_the_model(tmp_path):
+    """Each released value of the paper appears in a table whose header says "paper"."""
+    import json
+    from importlib import resources
+
+    write_report(tmp_path, ReportSettings.tiny(), only=("control", "impact"), progress=False)
+    index = (tmp_path / "index.md").read_text()
+    tables = [t for t in markdown_tables(index) if "paper" in t[0]]
+    assert tables, "no table with a paper column"
+    cells = {(row[0], row[2]) for t in tables for row in t[1:]}
+    data = json.loads(
+        resources.files("rmin_pin").joinpath("data/published_values.json").read_text()
+    )
+    tracking = data["tracking_sec4_3_rmin_prototype"]
+    assert ("max motor error", f"{tracking['max_motor_error_deg']:.2f}") in cells
+    assert ("max end-effector error along x", f"{tracking['max_ee_error_x_mm']:.2f}") in cells
+    head = data["impact_head_1m_s"]
+    assert ("Co: R-Min peak force", f"{head['Co']['rmin_N']:.2f}") in cells
+    assert ("Cp: r = five-bar / R-Min", f"{head['Cp']['ratio_fivebar_over_rmin']:.2f}") in cells
+    # the model column of the Co forces is filled (the tiny campaign runs Co, head, 1 m/s)
+    row = next(r for t in tables for r in t[1:] if r[0] == "Co: five-bar peak force")
+    assert row[3] != "—" and float(row[3]) > 0
+
+
+def test_published_values_are_the_released_file():
+    """The package's copy is the file released beside the paper (when it is present)."""
+    import json
+    from importlib import resources
+    from pathlib import Path
+
+    import pytest
+
+    released = Path("/work/shared/paper/published_values.json")
+    if not released.is_file():
+        pytest.skip("the released file is not on this machine")
+    ours = resources.files("rmin_pin").joinpath("data/published_values.json").read_text()
+    assert json.loads(ours) == json.loads(released.read_text())
+    assert json.loads(ours)["citation"]["doi"] == "10.1115/1.4056765"
 
 
 def test_markdown_tables_are_read_back():

@@ -210,15 +210,14 @@ def test_paper_figures(tmp_path, maps):
     from rmin_pin.viz.plots_workspace import plot_boundary_decomposition, plot_workspaces
 
     limit = 23.9
-    f5 = plot_boundary_decomposition(
+    f5, f6 = tmp_path / "f5.png", tmp_path / "f6.png"
+    plot_boundary_decomposition(
         maps["rmin"],
-        tmp_path / "f5.png",
+        f5,
         limit,
         {"R-Min": maps["rmin"], "R-Min+": maps["rmin_plus"]},
     )
-    f6 = plot_workspaces(
-        [maps["rmin"], maps["fivebar"], maps["rmin"].with_torque_limit(limit)], tmp_path / "f6.png"
-    )
+    plot_workspaces([maps["rmin"], maps["fivebar"], maps["rmin"].with_torque_limit(limit)], f6)
     assert f5.stat().st_size > 10_000 and f6.stat().st_size > 10_000
     with pytest.raises(ValueError):
         plot_workspaces([], tmp_path / "none.png")

@@ -125,14 +125,18 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _figures(df, out: Path, varied: list[str]) -> list[str]:
+    import matplotlib.pyplot as plt
+
     from rmin_pin.viz.plots_explore import plot_parameter_curves, plot_pareto
 
     paths = []
     if "impact.distal.worst_N" in df:
-        paths.append(str(plot_pareto(df, out / "pareto.png")))
+        plt.close(plot_pareto(df, out / "pareto.png"))
+        paths.append(str(out / "pareto.png"))
     metrics = [c for c in ("workspace.area_m2", "impact.distal.worst_N", "impact.ee.worst_N",
                            "tracking.max_ee_error_mm") if c in df]
     for key in varied:
         if f"design.{key}" in df or key == "distal.split":
-            paths.append(str(plot_parameter_curves(df, key, metrics, out / f"curves_{key}.png")))
+            plt.close(plot_parameter_curves(df, key, metrics, out / f"curves_{key}.png"))
+            paths.append(str(out / f"curves_{key}.png"))
     return paths

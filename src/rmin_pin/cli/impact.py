@@ -49,6 +49,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import matplotlib.pyplot as plt
+
     from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
     from rmin_pin.viz.plots_impact import plot_force_profile
 
@@ -73,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     result = simulate_impact(scenario)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "impact.json").write_text(json.dumps(result.summary(), indent=1))
-    plot_force_profile(result, args.out / "impact.png")
+    plt.close(plot_force_profile(result, args.out / "impact.png"))
     s = result.summary(profile=False)
     print(
         json.dumps(

@@ -42,12 +42,14 @@ def run(args: argparse.Namespace) -> int:
     (args.out / "analysis.json").write_text(json.dumps(analysis.as_dict(), indent=1))
     (args.out / "summary.md").write_text(markdown_summary(analysis))
     if not args.no_figures:
+        import matplotlib.pyplot as plt
+
         from rmin_pin.viz import plots_impact as pi
 
-        pi.fig11_configurations(records, args.out / "fig11_configurations.png")
-        pi.fig13_snapshots(records, args.out / "fig13_snapshots.png")
-        pi.fig14_body_parts(records, args.out / "fig14_body_parts.png")
-        pi.fig15_speed_regression(records, args.out / "fig15_speed_regression.png")
-        pi.fig16_preload(records, args.out / "fig16_preload.png")
+        plt.close(pi.fig11_configurations(records, args.out / "fig11_configurations.png"))
+        plt.close(pi.fig13_snapshots(records, args.out / "fig13_snapshots.png"))
+        plt.close(pi.fig14_body_parts(records, args.out / "fig14_body_parts.png"))
+        plt.close(pi.fig15_speed_regression(records, args.out / "fig15_speed_regression.png"))
+        plt.close(pi.fig16_preload(records, args.out / "fig16_preload.png"))
     print(f"{len(records)} scenarios, {len(analysis.failures)} failed; see {args.out}/summary.md")
     return 0

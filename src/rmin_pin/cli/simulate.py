@@ -61,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    import matplotlib.pyplot as plt
     import numpy as np
 
     from rmin_pin.core.loading import load
@@ -101,7 +102,8 @@ def _run(args: argparse.Namespace) -> int:
     )
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    png = plot_free_motion([tr], out / f"simulate_{args.robot}.png")
+    png = out / f"simulate_{args.robot}.png"
+    plt.close(plot_free_motion([tr], png))
     e = tr.total_energy
     summary = {
         "robot": args.robot,

@@ -63,10 +63,9 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     case = EllipseCase(robot, cfg.name, eq, a.stiffness, a.theta)
-    fig = stiffness_ellipses_figure([(f"at {point}", [case])], out / "stiffness.png")
     import matplotlib.pyplot as plt
 
-    plt.close(fig)
+    plt.close(stiffness_ellipses_figure([(f"at {point}", [case])], out / "stiffness.png"))
     text = json.dumps(a.as_dict(), indent=2)
     (out / "stiffness.json").write_text(text + "\n")
     print(text)

@@ -32,6 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import matplotlib.pyplot as plt
+
     from rmin_pin.control.computed_torque import ComputedTorqueController
     from rmin_pin.control.tracking import track
     from rmin_pin.control.trajectory import (
@@ -59,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     for name in names:
         robot = load(name)
         ref = motor_reference(robot, move, dt=1.0 / args.rate)
-        plot_reference(ref, robot, out / f"reference_{name}.png")
+        plt.close(plot_reference(ref, robot, out / f"reference_{name}.png"))
         ctl = ComputedTorqueController(robot, ref, rate=args.rate)
         res = track(
             robot,
@@ -71,11 +73,11 @@ def run(args: argparse.Namespace) -> int:
             friction=friction,
             progress=True,
         )
-        plot_tracking([res], out / f"tracking_{name}.png")
+        plt.close(plot_tracking([res], out / f"tracking_{name}.png"))
         results.append(res)
         summary[name] = res.summary()
     if len(results) > 1:
-        plot_tracking(results, out / "tracking_all.png")
+        plt.close(plot_tracking(results, out / "tracking_all.png"))
     summary["_settings"] = {
         "height_m": float(move.path.start[1]),
         "length_m": move.path.length,

@@ -78,6 +78,8 @@ def _check(args: argparse.Namespace, robots) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import matplotlib.pyplot as plt
+
     from rmin_pin.core.loading import load
     from rmin_pin.statics.workspace import compute_workspace
     from rmin_pin.viz.plots_workspace import (
@@ -102,22 +104,23 @@ def run(args: argparse.Namespace) -> int:
         wmap.save(out / f"workspace_{name}.npz")
         summaries[name] = wmap.summary()
         (out / f"workspace_{name}.json").write_text(json.dumps(summaries[name], indent=2) + "\n")
-        plot_inverse_condition_maps(wmap, out / f"fig4_{name}.png")
-        plot_boundary_decomposition(wmap, out / f"fig5_{name}.png", args.torque_limit)
-        plot_workspaces([wmap], out / f"workspace_{name}.png")
+        plt.close(plot_inverse_condition_maps(wmap, out / f"fig4_{name}.png"))
+        plt.close(plot_boundary_decomposition(wmap, out / f"fig5_{name}.png", args.torque_limit))
+        plt.close(plot_workspaces([wmap], out / f"workspace_{name}.png"))
     if args.paper_figures:
         limit = args.torque_limit or load("rmin").params.motor_torque_limit
         rmin, rmin_plus = maps["rmin"], maps["rmin_plus"]
-        plot_inverse_condition_maps(rmin, out / "fig4_inverse_condition_numbers.png")
+        plt.close(plot_inverse_condition_maps(rmin, out / "fig4_inverse_condition_numbers.png"))
         curves = {"L7 R-Min": rmin, "L8 R-Min+": rmin_plus}
-        plot_boundary_decomposition(rmin, out / "fig5_boundary_decomposition.png", limit, curves)
+        fig5 = out / "fig5_boundary_decomposition.png"
+        plt.close(plot_boundary_decomposition(rmin, fig5, limit, curves))
         fig6 = [
             rmin,
             maps["fivebar"],
             rmin.with_torque_limit(limit),
             rmin_plus.with_torque_limit(limit),
         ]
-        plot_workspaces(fig6, out / "fig6_workspaces.png")
+        plt.close(plot_workspaces(fig6, out / "fig6_workspaces.png"))
         summaries["fig6_areas_m2"] = {
             "rmin_unlimited": fig6[0].area,
             "fivebar": fig6[1].area,

@@ -1,7 +1,7 @@
 """Figures of the control section: the reference move (Fig. 7) and tracking (Fig. 8).
 
-Every function draws on the "Agg" backend (no screen), writes a PNG and returns its
-path.
+Every function returns the matplotlib ``Figure`` and, given ``path``, saves it as PNG
+(:mod:`rmin_pin.viz.plots_common`).
 """
 
 from __future__ import annotations
@@ -9,19 +9,16 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from rmin_pin.control.tracking import TrackingResult  # noqa: E402
-from rmin_pin.control.trajectory import MotorReference  # noqa: E402
-from rmin_pin.core.robot import Robot  # noqa: E402
+from rmin_pin.control.tracking import TrackingResult
+from rmin_pin.control.trajectory import MotorReference
+from rmin_pin.core.robot import Robot
+from rmin_pin.viz.plots_common import LABELS, save_figure
 
 __all__ = ["plot_reference", "plot_tracking", "draw_configuration"]
-
-_LABELS = {"rmin": "R-Min", "rmin_plus": "R-Min+", "fivebar": "five-bar"}
 
 
 def _leg_chain(robot: Robot) -> list[str]:
@@ -41,14 +38,15 @@ def draw_configuration(ax, robot: Robot, q: np.ndarray, **style) -> None:
         ax.plot(bar[:, 0], bar[:, 1], ":", lw=1, color=style.get("color", "k"))
 
 
-def plot_reference(reference: MotorReference, robot: Robot, path: str | Path) -> Path:
+def plot_reference(
+    reference: MotorReference, robot: Robot, path: str | Path | None = None
+) -> Figure:
     """Fig. 7: the reference move in time and in the plane with two configurations.
 
     (a) ``x*(t)`` and the speed ``|p*'(t)|``; (b) motor references; (c) the path in
     the (x, z) plane with the quasi-static configurations at the start and at
-    mid-course (inverse geometrico-static model).
+    mid-course (inverse geometrico-static model). Saved as PNG at ``path`` when given.
     """
-    path = Path(path)
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     t = reference.t
     ax = axes[0]
@@ -77,29 +75,30 @@ def plot_reference(reference: MotorReference, robot: Robot, path: str | Path) ->
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
-    ax.set_title(f"(c) {_LABELS.get(robot.name, robot.name)}")
+    ax.set_title(f"(c) {LABELS.get(robot.name, robot.name)}")
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
-def plot_tracking(results: Sequence[TrackingResult], path: str | Path) -> Path:
+def plot_tracking(results: Sequence[TrackingResult], path: str | Path | None = None) -> Figure:
     """Fig. 8: tracking errors of motors and end-effector, passive angles, vs time.
 
     One column per result: (a) ``qa* - qa`` [deg], (b) ``p - p*`` along x and z
-    [mm], (c) ``q13, q23`` [deg] (R-Min; the five-bar has none). The move runs over
-    the shaded interval.
+    [mm], (c) ``q13, q23`` [deg] (R-Min; the five-bar has none: its panel says so).
+    The shaded band is the move (``0 <= t <= move_duration``); before it the robot
+    rests at the start so that the integral term of Eq. (22) settles. Saved as PNG at
+    ``path`` when given.
     """
-    path = Path(path)
     n = len(results)
     if n == 0:
         raise ValueError("plot_tracking needs at least one TrackingResult")
-    fig, axes = plt.subplots(3, n, figsize=(4.6 * n, 8), sharex="col", squeeze=False)
+    fig, axes = plt.subplots(
+        3, n, figsize=(4.6 * n, 8.4), sharex="col", squeeze=False, layout="constrained"
+    )
     for c, res in enumerate(results):
-        name = _LABELS.get(res.robot, res.robot)
+        name = LABELS.get(res.robot, res.robot)
         t = res.t
         a, b, d = axes[0, c], axes[1, c], axes[2, c]
         err = np.degrees(res.motor_error)
@@ -112,20 +111,24 @@ def plot_tracking(results: Sequence[TrackingResult], path: str | Path) -> Path:
         b.plot(t, ee[:, 1], label="z")
         b.set_ylabel("end-effector error [mm]")
         b.set_title("(b) end-effector error")
+        d.set_title("(c) passive angles")
+        d.set_xlabel("t [s]")
         if res.passive is not None:
             d.plot(t, np.degrees(res.passive[:, 0]), label="q13")
             d.plot(t, np.degrees(res.passive[:, 1]), label="q23")
+            d.set_ylabel("passive angle [deg]")
         else:
-            d.text(0.5, 0.5, "no passive joints O13, O23", ha="center", transform=d.transAxes)
-        d.set_ylabel("passive angle [deg]")
-        d.set_title("(c) passive angles")
-        d.set_xlabel("t [s]")
+            d.text(0.5, 0.5, f"{name}: no passive joints\n(q13, q23 locked at 0)",
+                   ha="center", va="center", transform=d.transAxes)
+            d.set_yticks([])
         for ax in (a, b, d):
-            ax.axvspan(0.0, res.move_duration, color="0.9", zorder=0)
+            ax.axvspan(0.0, res.move_duration, color="0.9", zorder=0,
+                       label=f"move ({res.move_duration:.3f} s)")
             ax.grid(True, alpha=0.3)
             if ax.lines:
-                ax.legend(fontsize=8, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+                ax.legend(fontsize=7, loc="best", framealpha=0.6)
+    fig.suptitle(
+        "Tracking of the reference move (Sec. 4.3), computed-torque control (Eq. 22)\n"
+        "grey band: the move; before it the robot rests", fontsize=9
+    )
+    return save_figure(fig, path)

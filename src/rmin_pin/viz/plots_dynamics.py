@@ -1,7 +1,7 @@
 """Figures of the dynamics section: free motion and its energy budget (Eq. 19).
 
-Every function draws on the "Agg" backend (no screen), writes a PNG and returns its
-path.
+Every function returns the matplotlib ``Figure`` and, given ``path``, saves it as PNG
+(:mod:`rmin_pin.viz.plots_common`).
 """
 
 from __future__ import annotations
@@ -9,36 +9,35 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from rmin_pin.core.coordinates import (  # noqa: E402
+from rmin_pin.core.coordinates import (
     FIVEBAR_GENERALIZED_COORDINATES,
     RMIN_GENERALIZED_COORDINATES,
 )
-from rmin_pin.dynamics.simulate import Trajectory  # noqa: E402
+from rmin_pin.dynamics.simulate import Trajectory
+from rmin_pin.viz.plots_common import LABELS, save_figure
 
 __all__ = ["plot_free_motion"]
-
-_LABELS = {"rmin": "R-Min", "rmin_plus": "R-Min+", "fivebar": "five-bar"}
 _QG = {len(n): n for n in (RMIN_GENERALIZED_COORDINATES, FIVEBAR_GENERALIZED_COORDINATES)}
 
 
-def plot_free_motion(trajectories: Sequence[Trajectory], path: str | Path) -> Path:
+def plot_free_motion(
+    trajectories: Sequence[Trajectory], path: str | Path | None = None
+) -> Figure:
     """Free motion of each robot: ``qg(t)`` (top) and its energies (bottom).
 
     Bottom panels: changes of the kinetic, gravity and spring energies since t = 0
     and of their sum, minus the motor and friction work (zero for a conservative
-    motion: the integration error, also printed in the title).
+    motion: the integration error, also printed in the title); their legend sits under
+    the panel, clear of the curves. Saved as PNG at ``path`` when given.
     """
-    path = Path(path)
     n = len(trajectories)
-    fig, axes = plt.subplots(2, n, figsize=(4.6 * n, 6.4), squeeze=False)
+    fig, axes = plt.subplots(2, n, figsize=(4.6 * n, 7.0), squeeze=False, layout="constrained")
     for k, tr in enumerate(trajectories):
-        label = _LABELS.get(tr.robot, tr.robot)
+        label = LABELS.get(tr.robot, tr.robot)
         ax = axes[0, k]
         for j, name in enumerate(_QG[tr.qg.shape[1]]):
             ax.plot(tr.t, np.degrees(tr.qg[:, j] - tr.qg[0, j]), label=name)
@@ -57,9 +56,6 @@ def plot_free_motion(trajectories: Sequence[Trajectory], path: str | Path) -> Pa
         ax.set_title(f"energy changes; max |balance error| {np.abs(err).max():.1e} J", fontsize=9)
         ax.set_xlabel("t [s]")
         ax.set_ylabel("[J]")
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

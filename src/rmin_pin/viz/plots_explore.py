@@ -1,7 +1,8 @@
 """Figures of a design study (issue 15): the Pareto front and one-parameter curves.
 
 Both take the table of :mod:`rmin_pin.explore.table` (a pandas DataFrame, e.g.
-``pandas.read_parquet("DIR/results.parquet")``) and write a PNG (matplotlib, Agg).
+``pandas.read_parquet("DIR/results.parquet")``), return the matplotlib ``Figure`` and,
+given ``path``, save it as PNG (:mod:`rmin_pin.viz.plots_common`).
 """
 
 from __future__ import annotations
@@ -9,18 +10,16 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from rmin_pin.explore.pareto import non_dominated, split_distal  # noqa: E402
-from rmin_pin.robots.registry import ROBOT_NAMES  # noqa: E402
+from rmin_pin.explore.pareto import non_dominated, split_distal
+from rmin_pin.robots.registry import ROBOT_NAMES
+from rmin_pin.viz.plots_common import LABELS, save_figure
 
 __all__ = ["plot_pareto", "plot_parameter_curves"]
 
-_LABELS = {"rmin": "R-Min", "rmin_plus": "R-Min+", "fivebar": "five-bar"}
 _MARKERS = {"rmin": "*", "rmin_plus": "P", "fivebar": "X"}
 _UNITS = {
     "workspace.area_m2": "torque-limited workspace area [m$^2$]",
@@ -36,12 +35,12 @@ def _label(column: str) -> str:
 
 def plot_pareto(
     frame,
-    path: str | Path,
+    path: str | Path | None = None,
     x: str = "impact.distal.worst_N",
     y: str = "impact.ee.worst_N",
     color: str = "workspace.area_m2",
     references=None,
-) -> Path:
+) -> Figure:
     """Worst peak force on the distal arm against that at the end-effector, coloured by
     the workspace area, the non-dominated designs joined, the paper's robots marked.
 
@@ -49,13 +48,14 @@ def plot_pareto(
     ----------
     frame : pandas.DataFrame
         A results table.
+    path : str or Path, optional
+        Where to save the PNG.
     x, y, color : str
         Columns (both objectives minimised).
     references : pandas.DataFrame, optional
         Rows of the paper's robots; default the rows of ``frame`` named ``rmin``,
         ``rmin_plus`` or ``fivebar``.
     """
-    path = Path(path)
     is_ref = frame["name"].isin(ROBOT_NAMES)
     refs = frame[is_ref] if references is None else references
     designs = frame[~is_ref] if references is None else frame
@@ -75,16 +75,14 @@ def plot_pareto(
         name = row["name"]
         ax.scatter([row[x]], [row[y]], marker=_MARKERS.get(name, "D"), s=160, c="none",
                    edgecolors="C3" if name == "fivebar" else "k", linewidths=1.5,
-                   label=_LABELS.get(name, name))
+                   label=LABELS.get(name, name))
     ax.set_xlabel(_label(x))
     ax.set_ylabel(_label(y))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
     ax.set_title("Design study: impact forces at 1 m/s (Sec. 5), lower is safer", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def _parameter(frame, key: str):
@@ -94,14 +92,14 @@ def _parameter(frame, key: str):
 
 
 def plot_parameter_curves(
-    frame, key: str, metrics: Sequence[str], path: str | Path
-) -> Path:
+    frame, key: str, metrics: Sequence[str], path: str | Path | None = None
+) -> Figure:
     """Each metric against one design key, one curve per value of the other varied keys.
 
     Rows of the paper's robots (named ``rmin``, ``rmin_plus``, ``fivebar``) are left
-    out; ``key`` may be ``distal.split`` (computed from the link lengths).
+    out; ``key`` may be ``distal.split`` (computed from the link lengths). Saved as PNG
+    at ``path`` when given.
     """
-    path = Path(path)
     frame = frame[~frame["name"].isin(ROBOT_NAMES)]
     xs = _parameter(frame, key)
     design_cols = [c for c in frame.columns if c.startswith("design.")]
@@ -127,7 +125,5 @@ def plot_parameter_curves(
         axes[0, 0].legend(fontsize=7)
     axes[-1, 0].set_xlabel(key)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 

@@ -1,7 +1,8 @@
 """Figures of the impact experiments (Figs. 11, 13, 14, 15, 16) from campaign records.
 
 Every function takes the JSON records of :mod:`rmin_pin.impact.campaign` (or
-``ImpactResult.summary()``) and writes a PNG (matplotlib, Agg backend).
+``ImpactResult.summary()``), returns the matplotlib ``Figure`` and, given ``path``, saves
+it as PNG (:mod:`rmin_pin.viz.plots_common`).
 """
 
 from __future__ import annotations
@@ -9,13 +10,12 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from rmin_pin.impact.analysis import regression_through_origin  # noqa: E402
+from rmin_pin.impact.analysis import regression_through_origin
+from rmin_pin.viz.plots_common import LABELS, save_figure
 
 __all__ = [
     "plot_force_profile",
@@ -28,7 +28,6 @@ __all__ = [
 ]
 
 _COLORS = {"rmin": "C0", "fivebar": "C3", "rmin_plus": "C2"}
-_LABELS = {"rmin": "R-Min", "fivebar": "five-bar", "rmin_plus": "R-Min+"}
 
 
 def _find(records, robot, config, body, speed):
@@ -42,7 +41,7 @@ def _find(records, robot, config, body, speed):
     return None
 
 
-def plot_force_profile(result, path: str | Path) -> Path:
+def plot_force_profile(result, path: str | Path | None = None) -> Figure:
     """Force profile of one simulated impact (``ImpactResult``): filtered sensor
     signal (the paper's measurement), raw spring force and foam force."""
     fig, ax = plt.subplots(figsize=(6.4, 3.8))
@@ -59,7 +58,7 @@ def plot_force_profile(result, path: str | Path) -> Path:
     )
     s = result.scenario
     ax.set_title(
-        f"{_LABELS.get(s.robot, s.robot)} {result.placement.target} "
+        f"{LABELS.get(s.robot, s.robot)} {result.placement.target} "
         f"({s.configuration().name}), {s.body}, ve = {s.speed:g} m/s"
     )
     ax.set_xlabel("time from first contact [ms]")
@@ -67,10 +66,7 @@ def plot_force_profile(result, path: str | Path) -> Path:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def plot_profiles(ax, records, cases, speed=1.0, tmax_ms=60.0):
@@ -87,7 +83,7 @@ def plot_profiles(ax, records, cases, speed=1.0, tmax_ms=60.0):
             f[m],
             style,
             color=_COLORS[robot],
-            label=f"{_LABELS[robot]} {config} {body}: {r['peak_force_N']:.0f} N",
+            label=f"{LABELS[robot]} {config} {body}: {r['peak_force_N']:.0f} N",
         )
     ax.set_xlabel("time from first contact [ms]")
     ax.set_ylabel("sensor force [N]")
@@ -95,15 +91,12 @@ def plot_profiles(ax, records, cases, speed=1.0, tmax_ms=60.0):
     ax.legend(fontsize=7)
 
 
-def _save(fig, path) -> Path:
+def _save(fig: Figure, path: str | Path | None) -> Figure:
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
-def fig11_configurations(records, path, speed=1.0) -> Path:
+def fig11_configurations(records, path=None, speed=1.0) -> Figure:
     """Fig. 11: head, ve = 1 m/s, R-Min vs five-bar, (a) Co and Cp, (b) So and Sp."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, (c1, c2) in zip(axes, (("Co", "Cp"), ("So", "Sp")), strict=True):
@@ -115,7 +108,7 @@ def fig11_configurations(records, path, speed=1.0) -> Path:
     return _save(fig, path)
 
 
-def fig14_body_parts(records, path, speed=1.0) -> Path:
+def fig14_body_parts(records, path=None, speed=1.0) -> Figure:
     """Fig. 14: Co, ve = 1 m/s, R-Min (solid) vs five-bar (dashed), belly/leg/head."""
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for body, color in (("belly", "C1"), ("leg", "C4"), ("head", "C0")):
@@ -130,7 +123,7 @@ def fig14_body_parts(records, path, speed=1.0) -> Path:
                 np.asarray(r["profile"]["force_N"])[m],
                 style,
                 color=color,
-                label=f"{_LABELS[robot]} {body}: {r['peak_force_N']:.0f} N",
+                label=f"{LABELS[robot]} {body}: {r['peak_force_N']:.0f} N",
             )
     for limit, label in ((260, "leg 260 N"), (220, "belly 220 N")):
         ax.axhline(limit, color="0.5", lw=0.8, ls=":")
@@ -143,7 +136,7 @@ def fig14_body_parts(records, path, speed=1.0) -> Path:
     return _save(fig, path)
 
 
-def fig15_speed_regression(records, path, robot="rmin", body="head") -> Path:
+def fig15_speed_regression(records, path=None, robot="rmin", body="head") -> Figure:
     """Fig. 15: peak force against the contact-point speed vi(tc), with the lines
     through the origin, R-Min and the head, all four configurations."""
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
@@ -173,13 +166,13 @@ def fig15_speed_regression(records, path, robot="rmin", body="head") -> Path:
         )
     ax.set_xlabel("speed of the contact point vi(tc) [m/s]")
     ax.set_ylabel("peak force [N]")
-    ax.set_title(f"{_LABELS[robot]}, {body}: peak force vs contact-point speed")
+    ax.set_title(f"{LABELS[robot]}, {body}: peak force vs contact-point speed")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return _save(fig, path)
 
 
-def fig16_preload(records, path, speed=1.0) -> Path:
+def fig16_preload(records, path=None, speed=1.0) -> Figure:
     """Fig. 16: So and Sp, head, ve = 1 m/s, R-Min vs R-Min+ (and the five-bar)."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, config in zip(axes, ("So", "Sp"), strict=True):
@@ -226,7 +219,9 @@ def _ifmd(ax, rec, xi):
         ax.fill(*np.array(corners).T, color=col)
 
 
-def fig13_snapshots(records, path, configs=("Co", "Cp"), robot_name="rmin", speed=1.0) -> Path:
+def fig13_snapshots(
+    records, path=None, configs=("Co", "Cp"), robot_name="rmin", speed=1.0
+) -> Figure:
     """Fig. 13: the robot at the first contact (gray) and 100 ms later (black), head."""
     from rmin_pin.core.loading import load
 
@@ -244,7 +239,7 @@ def fig13_snapshots(records, path, configs=("Co", "Cp"), robot_name="rmin", spee
         ax.set_ylim(-0.7, 0.1)
         ax.grid(alpha=0.3)
         ax.set_title(
-            f"{_LABELS[robot_name]} {config}, head, ve = {speed:g} m/s: "
+            f"{LABELS[robot_name]} {config}, head, ve = {speed:g} m/s: "
             "contact (gray), +100 ms (black)",
             fontsize=9,
         )

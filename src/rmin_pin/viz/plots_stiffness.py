@@ -1,7 +1,7 @@
 """Figures of the stiffness layer: stiffness ellipses (Fig. 12) and effective-mass maps.
 
-All functions use matplotlib's Agg backend (no screen) and return the Figure; pass
-``path`` to also save it as PNG.
+All functions return the matplotlib ``Figure``; pass ``path`` to also save it as PNG
+(:mod:`rmin_pin.viz.plots_common`).
 
 The stiffness ellipse of a 2 x 2 stiffness Kc is the image of the unit circle by Kc:
 its semi-axes are the principal stiffnesses along the principal directions [N/m]. It is
@@ -16,22 +16,18 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import LogNorm  # noqa: E402
-
-from rmin_pin.core.loading import load  # noqa: E402
-from rmin_pin.core.robot import Robot  # noqa: E402
-from rmin_pin.robots.configurations import DISTAL_CONTACT, IMPACT_CONFIGURATIONS  # noqa: E402
-from rmin_pin.safety.effective_mass import ContactMap  # noqa: E402
-from rmin_pin.safety.stiffness import Stiffness, contact_stiffness  # noqa: E402
-from rmin_pin.statics.equilibrium import (
-    Equilibrium,  # noqa: E402
-    inverse_geometrico_static,
-)
+from rmin_pin.core.loading import load
+from rmin_pin.core.robot import Robot
+from rmin_pin.robots.configurations import DISTAL_CONTACT, IMPACT_CONFIGURATIONS
+from rmin_pin.safety.effective_mass import ContactMap
+from rmin_pin.safety.stiffness import Stiffness, contact_stiffness
+from rmin_pin.statics.equilibrium import Equilibrium, inverse_geometrico_static
+from rmin_pin.viz.plots_common import LABELS, save_figure
 
 __all__ = [
     "EllipseCase",
@@ -43,7 +39,7 @@ __all__ = [
 ]
 
 _STYLE = {"rmin": ("tab:blue", "-"), "rmin_plus": ("tab:green", "-"), "fivebar": ("tab:red", "--")}
-_LABEL = {"rmin": "R-Min", "rmin_plus": "R-Min+", "fivebar": "five-bar"}
+_LINE_NAMES = {"-": "solid", "--": "dashed", ":": "dotted", "-.": "dash-dotted"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,7 +108,7 @@ def stiffness_ellipses_figure(
     rows: Sequence[tuple[str, Sequence[EllipseCase]]],
     path: str | Path | None = None,
     size: float = 0.1,
-):
+) -> Figure:
     """Fig. 12: one row of panels per contact location, one panel per configuration.
 
     Parameters
@@ -139,7 +135,7 @@ def stiffness_ellipses_figure(
                 continue
             for c in here:
                 color, ls = _STYLE.get(c.robot.name, ("k", "-"))
-                label = _LABEL.get(c.robot.name, c.robot.name)
+                label = LABELS.get(c.robot.name, c.robot.name)
                 draw_robot(ax, c.robot, c.equilibrium.q, color, ls, alpha=0.45)
                 kr = c.stiffness.along(c.direction)
                 draw_stiffness_ellipse(
@@ -163,17 +159,21 @@ def stiffness_ellipses_figure(
             ax.set_ylabel("z [m]")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, loc="upper left")
+    drawn = dict.fromkeys(c.robot.name for _, cases in rows for c in cases)
+    styles = {n: _STYLE.get(n, ("k", "-")) for n in drawn}
     parts = [
         "Stiffness ellipses (Appendix C): image of the unit circle by Kc",
         f"{size:.2f} m = the largest principal stiffness of a row",
-        "solid: R-Min, dashed: five-bar",
+        ", ".join(
+            f"{_LINE_NAMES.get(ls, ls)} {color[4:] if color.startswith('tab:') else color}: "
+            f"{LABELS.get(n, n)}"
+            for n, (color, ls) in styles.items()
+        ),
     ]
     sep = "\n" if len(configs) == 1 else "; "
     fig.suptitle(parts[0] + "\n" + sep.join(parts[1:]), fontsize=10 if len(configs) > 1 else 9)
     fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=110)
-    return fig
+    return save_figure(fig, path)
 
 
 def _decorate(ax, title: str) -> None:
@@ -191,11 +191,14 @@ def contact_map_figure(
     path: str | Path | None = None,
     quantity: str = "mass",
     ratio: bool = True,
-):
+) -> Figure:
     """Maps of m_eff (``quantity="mass"``) or kr (``"stiffness"``) over the workspace.
 
     One panel per robot with a common logarithmic colour scale and, with ``ratio`` and
-    two maps on the same grid, a third panel of their ratio (first / second).
+    two maps on the same grid, a third panel of their ratio (first / second) on its own
+    logarithmic scale, clipped to the 2nd-98th percentiles so that a few cells near a
+    singularity do not flatten the rest into one colour (the colour bar's ends are
+    arrows when cells lie beyond). Saved as PNG at ``path`` when given.
     """
     if quantity not in ("mass", "stiffness"):
         raise ValueError(f"quantity must be 'mass' or 'stiffness', got {quantity!r}")
@@ -216,7 +219,7 @@ def contact_map_figure(
     im = None
     for ax, m, v in zip(axes, maps, values, strict=False):
         im = ax.pcolormesh(m.x, m.z, np.ma.masked_invalid(v), norm=norm, shading="nearest")
-        _decorate(ax, f"{_LABEL.get(m.robot, m.robot)}: {name} at {m.point} ({m.motors} motors)")
+        _decorate(ax, f"{LABELS.get(m.robot, m.robot)}: {name} at {m.point} ({m.motors} motors)")
     fig.colorbar(
         im, ax=list(axes[: len(maps)]), label=f"{name} along the distal-arm normal [{unit}]"
     )
@@ -224,10 +227,22 @@ def contact_map_figure(
         with np.errstate(invalid="ignore", divide="ignore"):
             q = values[0] / values[1]
         ax = axes[-1]
-        im2 = ax.pcolormesh(maps[0].x, maps[0].z, np.ma.masked_invalid(q), shading="nearest")
-        a, b = (_LABEL.get(m.robot, m.robot) for m in maps)
+        good = q[np.isfinite(q) & (q > 0)]
+        lo, hi = np.percentile(good, [2, 98]) if good.size else (1.0, 1.0)
+        if not hi > lo:
+            lo, hi = lo / 1.1, hi * 1.1
+        im2 = ax.pcolormesh(
+            maps[0].x,
+            maps[0].z,
+            np.ma.masked_invalid(q),
+            norm=LogNorm(vmin=float(lo), vmax=float(hi)),
+            cmap="viridis",
+            shading="nearest",
+        )
+        a, b = (LABELS.get(m.robot, m.robot) for m in maps)
         _decorate(ax, f"ratio {a} / {b}")
-        fig.colorbar(im2, ax=ax, label=f"{name} ratio")
-    if path is not None:
-        fig.savefig(path, dpi=110)
-    return fig
+        extend = {(False, False): "neither", (True, False): "min", (False, True): "max"}.get(
+            (bool(good.size and good.min() < lo), bool(good.size and good.max() > hi)), "both"
+        )
+        fig.colorbar(im2, ax=ax, extend=extend, label=f"{name} ratio {a} / {b} [-]")
+    return save_figure(fig, path)

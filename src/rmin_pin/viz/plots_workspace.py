@@ -1,7 +1,8 @@
 """Figures of the workspace section (Sec. 3.2): Figs. 4, 5 and 6 of the paper.
 
-One function per figure; each draws on the "Agg" backend (no screen) from
-:class:`~rmin_pin.statics.workspace.WorkspaceMap` objects, writes a PNG and returns its path.
+One function per figure, drawn from :class:`~rmin_pin.statics.workspace.WorkspaceMap`
+objects; each returns the matplotlib ``Figure`` and, given ``path``, saves it as PNG
+(:mod:`rmin_pin.viz.plots_common`).
 """
 
 from __future__ import annotations
@@ -9,16 +10,16 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import ListedColormap, LogNorm
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import ListedColormap, LogNorm  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
-
-from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS  # noqa: E402
-from rmin_pin.statics.workspace import Exclusion, WorkspaceMap  # noqa: E402
+from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
+from rmin_pin.statics.workspace import Exclusion, WorkspaceMap
+from rmin_pin.viz.plots_common import LABELS, save_figure
 
 __all__ = [
     "LABELS",
@@ -28,9 +29,6 @@ __all__ = [
     "plot_workspaces",
     "draw_workspace",
 ]
-
-#: Display names of the built-in robots.
-LABELS = {"rmin": "R-Min", "rmin_plus": "R-Min+", "fivebar": "five-bar"}
 
 #: Groups of exclusion codes drawn in Fig. 5, with their colours.
 BOUNDARY_CAUSES: tuple[tuple[str, tuple[Exclusion, ...], str], ...] = (
@@ -89,17 +87,17 @@ def draw_workspace(ax, wmap: WorkspaceMap, color: str = "tab:blue", ic: bool = T
     ax.set_title(f"{_label(wmap)}: {wmap.area:.3f} m$^2$", fontsize=9)
 
 
-def plot_inverse_condition_maps(wmap: WorkspaceMap, path: str | Path) -> Path:
+def plot_inverse_condition_maps(wmap: WorkspaceMap, path: str | Path | None = None) -> Figure:
     """Fig. 4: inverse condition numbers of (a) G_PD and (b) G_AD over the workspace.
 
     Plain SI matrices, as in the paper (footnote 3); logarithmic colour scale. Small
-    values locate type 2 (a) and type 1 (b) singularities.
+    values locate type 2 (a) and type 1 (b) singularities (Eqs. 9-10). Saved as PNG at
+    ``path`` when given.
     """
-    path = Path(path)
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), constrained_layout=True)
-    for ax, data, title in (
-        (axes[0], wmap.icn_pd, "(a) inverse condition number of G_PD"),
-        (axes[1], wmap.icn_ad, "(b) inverse condition number of G_AD"),
+    for ax, data, title, matrix in (
+        (axes[0], wmap.icn_pd, "(a) inverse condition number of G_PD", "G_PD"),
+        (axes[1], wmap.icn_ad, "(b) inverse condition number of G_AD", "G_AD"),
     ):
         img = np.where(wmap.inside, data, np.nan)
         im = ax.imshow(
@@ -111,18 +109,16 @@ def plot_inverse_condition_maps(wmap: WorkspaceMap, path: str | Path) -> Path:
         )
         _frame(ax, wmap)
         ax.set_title(f"{title}\n{_label(wmap)}", fontsize=9)
-        fig.colorbar(im, ax=ax, shrink=0.8)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+        fig.colorbar(im, ax=ax, shrink=0.8, label=f"1 / cond({matrix}) [-], SI units")
+    return save_figure(fig, path, dpi=130)
 
 
 def plot_boundary_decomposition(
     wmap: WorkspaceMap,
-    path: str | Path,
+    path: str | Path | None = None,
     torque_limit: float | None = None,
     torque_maps: Mapping[str, WorkspaceMap] | None = None,
-) -> Path:
+) -> Figure:
     """Fig. 5: the workspace boundary cells coloured by the cause of exclusion.
 
     Parameters
@@ -130,12 +126,17 @@ def plot_boundary_decomposition(
     wmap : WorkspaceMap
         The workspace whose boundary is decomposed (the paper: R-Min, unlimited
         torques).
+    path : str or Path, optional
+        Where to save the PNG.
     torque_limit : float, optional
         Draw the curves where the largest motor torque equals this [N m] (L7, L8).
     torque_maps : mapping of str to WorkspaceMap, optional
         Maps whose torque curves are drawn (label -> map; default: ``wmap`` itself).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
-    path = Path(path)
     fig, ax = plt.subplots(figsize=(11, 4.8), constrained_layout=True)
     ax.imshow(
         np.where(wmap.inside, 1.0, np.nan),
@@ -164,7 +165,7 @@ def plot_boundary_decomposition(
             if np.nanmin(tau) < torque_limit < np.nanmax(tau):
                 ax.contour(m.x, m.z, tau, [torque_limit], colors="k", linestyles=styles[k][1:])
             handles.append(
-                plt.Line2D(
+                Line2D(
                     [],
                     [],
                     color="k",
@@ -175,15 +176,13 @@ def plot_boundary_decomposition(
     _frame(ax, wmap)
     ax.set_title(f"Decomposition of the workspace boundary: {_label(wmap)}", fontsize=10)
     ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)
 
 
-def plot_workspaces(maps: Sequence[WorkspaceMap], path: str | Path) -> Path:
+def plot_workspaces(maps: Sequence[WorkspaceMap], path: str | Path | None = None) -> Figure:
     """Fig. 6: workspaces side by side, 2 x 2 for four maps (the paper: (a) R-Min
-    unlimited, (b) five-bar, (c) R-Min and (d) R-Min+ with the torque limit)."""
-    path = Path(path)
+    unlimited, (b) five-bar, (c) R-Min and (d) R-Min+ with the torque limit); saved as
+    PNG at ``path`` when given."""
     n = len(maps)
     if n == 0:
         raise ValueError("plot_workspaces needs at least one workspace map")
@@ -198,6 +197,4 @@ def plot_workspaces(maps: Sequence[WorkspaceMap], path: str | Path) -> Path:
         draw_workspace(ax, maps[k], colors[k % len(colors)])
         ax.set_title(f"({chr(97 + k)}) " + ax.get_title(), fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)

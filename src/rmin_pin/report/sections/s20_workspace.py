@@ -6,14 +6,16 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 
 from rmin_pin.core.loading import load
 from rmin_pin.core.robot import Robot
 from rmin_pin.report.builder import ReportSettings, Section, section
+from rmin_pin.report.published import citation, published_values
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 from rmin_pin.robots.urdf import closure_sidecar, urdf_string
-from rmin_pin.statics.kinematostatics import impact_velocity_directions
+from rmin_pin.statics.kinematostatics import impact_velocity_directions, point_velocity
 from rmin_pin.statics.workspace import WorkspaceMap, compute_workspace
 from rmin_pin.viz.plots_workspace import (
     BOUNDARY_CAUSES,
@@ -37,6 +39,37 @@ def _two_spring_rmin_plus() -> Robot:
     return Robot(par, urdf_string(par), closure_sidecar(par))
 
 
+def _theta_i_versus_paper(rmin: Robot, fivebar: Robot) -> str:
+    """Table 4's θi: the paper's beside the model's at the contact point the text names
+    (O23 on leg 2, or P) and at O13 on leg 1 (quasi-static R-Min; rigid distal links,
+    i.e. the five-bar's point at the same place, ``link_12@0.2``)."""
+    paper = published_values()["table4_theta_i_deg"]
+    rows = [
+        "| IC | contact point (text) | paper θi [deg] | model θi [deg] | model − paper "
+        "| model at O13, leg 1 [deg] | model − paper | O13 with rigid distal links [deg] "
+        "| model − paper |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    table = impact_velocity_directions(rmin)
+    rigid = impact_velocity_directions(fivebar)
+    for name in IMPACT_CONFIGURATIONS:
+        cv, th_p = table[name], paper[name]
+        cells = [name, cv.contact_point, f"{th_p:g}", f"{math.degrees(cv.theta_i):.1f}",
+                 f"{math.degrees(cv.theta_i) - th_p:+.1f}"]
+        if cv.contact_point == "P":
+            cells += ["—"] * 4
+        else:
+            for robot, eq, point in (
+                (rmin, cv.equilibrium, "O13"),
+                (fivebar, rigid[name].equilibrium, "link_12@0.2"),
+            ):
+                v = point_velocity(robot, eq, point, cv.p_dot)
+                th = math.degrees(math.atan2(v[1], v[0]))
+                cells += [f"{th:.1f}", f"{th - th_p:+.1f}"]
+        rows.append("| " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
 @section("workspace")
 def workspace_section(out: Path, settings: ReportSettings) -> Section:
     """Figs. 4-6, workspace areas, boundary causes and the theta_i column of Table 4."""
@@ -48,15 +81,14 @@ def workspace_section(out: Path, settings: ReportSettings) -> Section:
     rmin, fivebar, plus = maps["rmin"], maps["fivebar"], maps["rmin_plus"]
     fig6 = [rmin, fivebar, rmin.with_torque_limit(limit), plus.with_torque_limit(limit)]
     figs = (
-        plot_inverse_condition_maps(rmin, out / "fig4_inverse_condition_numbers.png").name,
-        plot_boundary_decomposition(
-            rmin,
-            out / "fig5_boundary_decomposition.png",
-            limit,
-            {"L7 R-Min": rmin, "L8 R-Min+": plus},
-        ).name,
-        plot_workspaces(fig6, out / "fig6_workspaces.png").name,
+        "fig4_inverse_condition_numbers.png",
+        "fig5_boundary_decomposition.png",
+        "fig6_workspaces.png",
     )
+    plt.close(plot_inverse_condition_maps(rmin, out / figs[0]))
+    curves = {"L7 R-Min": rmin, "L8 R-Min+": plus}
+    plt.close(plot_boundary_decomposition(rmin, out / figs[1], limit, curves))
+    plt.close(plot_workspaces(fig6, out / figs[2]))
     seconds = sum(w.seconds for w in maps.values())
 
     # ---- areas
@@ -139,11 +171,23 @@ used here: the whole grid is computed, and a test checks the mirror symmetry). *
 End-effector velocity along θe, robot at the equilibrium of the inverse geometrico-static
 model, contact-point velocity through the inverse kinemato-static model (Eq. 10;
 quasi-static, as the note of Table 4 says). For an impact at P, θi = θe by construction.
-The paper's θi values are withheld for an out-of-sample comparison.
 
 {chr(10).join(ic_rows)}
 
-**Open question (READING.md):** is Co/Cp inside the torque-limited R-Min+ workspace? The
+**Paper (Table 4, `data/published_values.json`: {citation()}) beside the model** (R-Min,
+quasi-static):
+
+{_theta_i_versus_paper(robots["rmin"], robots["fivebar"])}
+
+At P (Cp, Sp) the model gives θi = θe, as the paper. On the distal arm (Co, So) the
+model's θi at O23 on leg 2, the point that the text and θc name, differs from the
+printed θi by tens of degrees, whereas the velocity of **O13 on leg 1** reproduces the
+printed Co value within about 1° (quasi-static) and exactly with rigid distal links
+(the five-bar's point at the same place), and So within about 1°: the printed θi were
+most likely computed at O13 (the mirror point of the contact), not at O23. No parameter
+was changed to get there; the model's own θi (O23) stays the one used by the impacts.
+
+**Open question (`docs/paper.md`):** is Co/Cp inside the torque-limited R-Min+ workspace? The
 paper (Sec. 5.2.2) says neither is. **Model** (kt = 239.2 N/m as the total stiffness):
 Co is {"inside" if co_in else "outside"} and Cp is {"inside" if cp_in else "outside"}
 the R-Min+ workspace with the torque limit. Reading kt as the stiffness of each of two

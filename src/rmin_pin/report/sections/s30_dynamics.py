@@ -28,6 +28,8 @@ def _matrix(a: np.ndarray) -> str:
 @section("dynamics")
 def dynamics_section(out: Path, settings: ReportSettings) -> Section:
     """Reduced model from Pinocchio vs the Lagrange model; free-motion energy budget."""
+    import matplotlib.pyplot as plt
+
     from rmin_pin.dynamics import lagrange as lg
     from rmin_pin.dynamics.simulate import simulate
     from rmin_pin.viz.plots_dynamics import plot_free_motion
@@ -79,7 +81,7 @@ def dynamics_section(out: Path, settings: ReportSettings) -> Section:
             )
         )
     fig = "dynamics_free_motion.png"
-    plot_free_motion(trajectories, out / fig)
+    plt.close(plot_free_motion(trajectories, out / fig))
     energy_rows = [
         "| robot | E(0) [J] | max kinetic [J] | max abs(E - E(0)) [J] |",
         "|---|---|---|---|",

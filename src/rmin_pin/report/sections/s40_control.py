@@ -4,16 +4,40 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib.pyplot as plt
+
 from rmin_pin.control.computed_torque import ComputedTorqueController, ComputedTorqueGains
 from rmin_pin.control.tracking import track
 from rmin_pin.control.trajectory import REFERENCE_HEIGHT, motor_reference, reference_move
 from rmin_pin.core.loading import load
 from rmin_pin.dynamics.friction import PassiveFriction
 from rmin_pin.report.builder import ReportSettings, Section, section
+from rmin_pin.report.published import PaperValue, comparison_table, published_values
 from rmin_pin.viz.plots_control import plot_reference, plot_tracking
 
 _LABELS = {"rmin": "R-Min", "rmin_plus": "R-Min+", "fivebar": "five-bar"}
 _ASSUMED_VISCOUS = 0.05  # [N m s/rad], sensitivity only: the paper gives no friction value
+
+
+def _versus_paper(s: dict) -> str:
+    """Sec. 4.3's measured tracking errors of the prototype beside R-Min's model (``s``:
+    ``TrackingResult.summary()``)."""
+    p = published_values()["tracking_sec4_3_rmin_prototype"]
+    return comparison_table(
+        [
+            PaperValue("max motor error", "deg", p["max_motor_error_deg"],
+                       s["max_motor_error_deg"]),
+            PaperValue("max end-effector error along x", "mm", p["max_ee_error_x_mm"],
+                       s["max_ee_error_x_mm"]),
+            PaperValue("max end-effector error along z", "mm", p["max_ee_error_z_mm"],
+                       s["max_ee_error_z_mm"]),
+            PaperValue("residual end-effector error (model: at the end of the run)", "mm",
+                       p["residual_ee_error_mm"], s["final_ee_error_mm"]),
+            PaperValue("max amplitude of the passive joints, max abs(q13, q23)", "deg",
+                       p["max_passive_amplitude_deg"], s["max_passive_deg"]),
+        ],
+        digits=2,
+    )
 
 
 def _row(label: str, s: dict) -> str:
@@ -43,10 +67,12 @@ def control_section(out: Path, settings: ReportSettings) -> Section:
         robot = load(name)
         ref = refs[name] = motor_reference(robot, move, dt=dt)
         if name == "rmin":
-            plot_reference(ref, robot, out / fig7)
+            plt.close(plot_reference(ref, robot, out / fig7))
         res = track(robot, ref, t_before=t_before, t_after=t_after, substeps=substeps)
         results.append(res)
         rows.append(_row(_LABELS[name], res.summary()))
+        if name == "rmin":
+            rmin_summary = res.summary()
     if not quick:
         robot, ref = load("rmin"), refs["rmin"]
         res = track(
@@ -65,7 +91,7 @@ def control_section(out: Path, settings: ReportSettings) -> Section:
             )
         )
     fig8 = "control_tracking.png"
-    plot_tracking(results, out / fig8)
+    plt.close(plot_tracking(results, out / fig8))
     g = ComputedTorqueGains()
     table = "\n".join(
         [
@@ -96,15 +122,25 @@ period; no friction unless stated. The robot rests {t_before} s at the start bef
 the move (so the integral term settles) and the run goes on {t_after} s after it; maxima
 are taken from the start of the move.
 
-The paper's measured values (maximum motor error, end-effector errors along x and z,
-residual error, passive amplitude) are withheld for an out-of-sample comparison; the
-table gives what the model predicts. Without friction the passive joints of R-Min keep
-oscillating after the move (the only damping comes through the motors), so the
-end-effector error at the end of the run is a snapshot of that oscillation; the paper
-attributes its residual error to dry friction and encoder calibration, which the model
-does not contain.
+Without friction the passive joints of R-Min keep oscillating after the move (the only
+damping comes through the motors), so the end-effector error at the end of the run is a
+snapshot of that oscillation; the paper attributes its residual error to dry friction and
+encoder calibration, which the model does not contain.
 
 {table}
+
+**Paper (Sec. 4.3, measured on the prototype, `data/published_values.json`) beside the
+model** (R-Min, no friction, {"quick settings" if quick else "the settings above"}):
+
+{_versus_paper(rmin_summary)}
+
+Why they differ: the paper's errors are measured on the prototype, with dry and viscous
+friction in every joint, the motors' current loops and drives, encoder calibration and
+the sensor noise; the model is an ideal rigid robot with perfect torque sources, the
+exact dynamics of Eq. (19) and no friction, controlled by the same law. It should
+therefore give smaller motor and end-effector errors, and it does, by the ratios above;
+its passive joints swing more than the prototype's, which friction damps. Nothing in
+the model was tuned to these values.
 """
     return Section(
         "Computed-torque control and trajectory tracking (Sec. 4.2-4.3)",

@@ -40,8 +40,7 @@ def stiffness_section(out: Path, settings: ReportSettings) -> Section:
         ("at P", ellipse_cases(at_p=True)),
         ("on the distal arm", ellipse_cases(at_p=False)),
     ]
-    fig = stiffness_ellipses_figure(rows, out / "fig12_stiffness_ellipses.png")
-    plt.close(fig)
+    plt.close(stiffness_ellipses_figure(rows, out / "fig12_stiffness_ellipses.png"))
     figures.append("fig12_stiffness_ellipses.png")
 
     # ---- kr and m_eff at Co, Cp, So, Sp
@@ -117,8 +116,7 @@ def stiffness_section(out: Path, settings: ReportSettings) -> Section:
         for n in ("rmin", "fivebar")
     ]
     for quantity, fname in (("mass", "effective_mass_map.png"), ("stiffness", "kr_map.png")):
-        fig = contact_map_figure(maps, out / fname, quantity)
-        plt.close(fig)
+        plt.close(contact_map_figure(maps, out / fname, quantity))
         figures.append(fname)
     rng = {
         m.robot: (

@@ -2,14 +2,46 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from rmin_pin.report.builder import ReportSettings, Section, section
+from rmin_pin.report.published import PaperValue, comparison_table, published_values
+
+
+def _peak(records: list[dict], robot: str, config: str, speed: float = 1.0) -> float | None:
+    """Peak sensor force [N] of the head impact of ``robot`` at ``config``, ``speed``."""
+    for r in records:
+        if "error" in r:
+            continue
+        if (r["robot"], r["config"], r["body"]) == (robot, config, "head") and math.isclose(
+            r["speed_setpoint_m_s"], speed
+        ):
+            return float(r["peak_force_N"])
+    return None
+
+
+def _head_forces_versus_paper(records: list[dict]) -> str:
+    """Sec. 5.3's measured head forces at Co and Cp (1 m/s) beside the simulated ones."""
+    paper = published_values()["impact_head_1m_s"]
+    rows = []
+    for config in ("Co", "Cp"):
+        p = paper[config]
+        rmin, fivebar = _peak(records, "rmin", config), _peak(records, "fivebar", config)
+        r = fivebar / rmin if rmin and fivebar else None
+        rows += [
+            PaperValue(f"{config}: R-Min peak force", "N", p["rmin_N"], rmin),
+            PaperValue(f"{config}: five-bar peak force", "N", p["fivebar_N"], fivebar),
+            PaperValue(f"{config}: r = five-bar / R-Min", "-", p["ratio_fivebar_over_rmin"], r),
+        ]
+    return comparison_table(rows, digits=2)
 
 
 @section("impact")
 def impact_section(out: Path, settings: ReportSettings) -> Section:
     """Simulated impacts: peak forces, ratios r, regressions, permissible speeds."""
+    import matplotlib.pyplot as plt
+
     from rmin_pin.impact.analysis import markdown_summary
     from rmin_pin.impact.campaign import REPORT_SPEEDS, paper_scenarios, run_study, tiny_scenarios
     from rmin_pin.viz import plots_impact as pi
@@ -34,7 +66,7 @@ def impact_section(out: Path, settings: ReportSettings) -> Section:
             ("fig15_speed_regression.png", pi.fig15_speed_regression),
             ("fig16_preload.png", pi.fig16_preload),
         ):
-            fn(records, out / name)
+            plt.close(fn(records, out / name))
             figures.append(name)
     md = (
         "Impacts of the robots on the simulated IFMD (Sec. 5.1.2: impactor mp on a "
@@ -43,10 +75,22 @@ def impact_section(out: Path, settings: ReportSettings) -> Section:
         "controller of Sec. 4.2 with impact detection switching to gravity compensation. "
         "Paper (Sec. 5.3.1-5.3.2): on the distal arm (Co, So) R-Min's peak force is much "
         "lower than the five-bar's (r > 1), at the end-effector (Cp, Sp) about the same "
-        "(r slightly below 1); the paper's measured values are withheld. See "
+        "(r slightly below 1). See "
         "`docs/impact.md` for the modelling choices. The permissible speeds come from "
         "simulated impacts (bracketing and bisection), not from the fitted line; "
         "`rmin-pin impact-campaign` computes the same tables with more speeds.\n\n"
+        "**Paper (Sec. 5.3, head, ve = 1 m/s, measured on the IFMD, "
+        "`data/published_values.json`) beside the model**"
+        + (" (quick settings: Co only, coarse steps)" if settings.quick else "")
+        + ":\n\n"
+        + _head_forces_versus_paper(records)
+        + "\n\nWhy they differ: the measured force is that of the prototype's sensor "
+        "behind a real foam, with the robot's friction, the drives' dynamics and the impact "
+        "detection of the real controller; the model's IFMD is a Winkler foam with a Shore A "
+        "modulus and Hunt-Crossley damping on an ideal spring, and the robot is rigid and "
+        "frictionless. The comparison that carries over is the ratio r: large on the distal "
+        "arm (Co), about 1 at the end-effector (Cp). No parameter was fitted to these values; "
+        "the other results of Sec. 5.3 stay withheld for an out-of-sample check.\n\n"
         + markdown_summary(analysis)
     )
     return Section("Impacts on the IFMD (Sec. 5)", md, tuple(figures))

@@ -14,6 +14,7 @@ SPRINGS = (60.0, 111.2, 150.0, 200.0, 239.2)
 @section("design")
 def design_section(out: Path, settings: ReportSettings) -> Section:
     """Spring sweep of R-Min: workspace, static torques, kr and m_eff at Table 4."""
+    import matplotlib.pyplot as plt
     import pandas as pd
 
     from rmin_pin.explore.evaluation import evaluate
@@ -33,7 +34,7 @@ def design_section(out: Path, settings: ReportSettings) -> Section:
     metrics = ["workspace.area_m2", "statics.max_torque_Nm", "safety.Co.kr_N_per_m",
                "safety.Cp.kr_N_per_m"]
     fig = "design_spring_sweep.png"
-    plot_parameter_curves(frame, "spring.stiffness", metrics, out / fig)
+    plt.close(plot_parameter_curves(frame, "spring.stiffness", metrics, out / fig))
     lines = [
         "| kt [N/m] | design | area (23.9 N m) [m²] | max static torque at Table 4 [N m] | "
         "kr at O23, Co [N/m] | m_eff at O23, Co [kg] | kr at P, Cp [N/m] | m_eff at P, Cp [kg] |",
