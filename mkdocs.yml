@@ -10,6 +10,7 @@ nav:
   - Getting started: getting-started.md
   - Designs: designs.md
   - Theory: theory.md
+  - The paper (conventions, errata): paper.md
   - Dynamics: dynamics.md
   - Viewer: viewer.md
   - Impacts: impact.md

@@ -64,7 +64,7 @@ def test_rigid_robot_limit_and_monotonicity():
 
 
 def test_data_file_agrees_with_the_paper():
-    # Table 3 and Sec. 5.3.2 of the paper (READING.md), in SI units
+    # Table 3 and Sec. 5.3.2 of the paper (docs/paper.md), in SI units
     ifmd = body_regions("ifmd")
     for name, mp, kh in (
         ("belly", 1.72, 11.3e3),

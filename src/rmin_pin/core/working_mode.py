@@ -1,7 +1,7 @@
 """The working mode of Fig. 2(a): inequalities (11)-(16), canonical angles and the
 straight-leg configuration.
 
-Inequalities (minus signs restored, ``READING.md``): (11) on q11, (12) on q21,
+Inequalities (minus signs restored, ``docs/paper.md``): (11) on q11, (12) on q21,
 (13) ``z < 0``, (14) on q13 and q23 (R-Min), (15) ``0 < theta_1 < pi``,
 (16) ``-pi < theta_2 < 0``, with ``theta_i`` the angle from ``O_i1 O_i2`` to ``O_i2 P``.
 The bounds are those of ``RobotParameters.working_mode``.

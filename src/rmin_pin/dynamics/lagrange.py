@@ -7,8 +7,8 @@ This module is the test oracle of the Pinocchio-based models of the package: it 
 Appendix A), then lambdified to NumPy once per robot structure and bound to a
 parameter set (:class:`rmin_pin.robots.parameters.RobotParameters`) through an ``lru_cache``.
 
-Coordinates (``READING.md``)
-----------------------------
+Coordinates (``docs/paper.md``)
+-------------------------------
 Plane (x, z), z up, gravity ``-g`` along z, ``O11 = (-b, 0)``, ``O21 = (+b, 0)``,
 relative joint angles: link (i, j) has direction
 ``u_ij = (cos sum_{k<=j} q_ik, sin sum_{k<=j} q_ik)`` (Eq. 1).
@@ -341,7 +341,7 @@ def appendix_b_e4(form: Literal["printed", "corrected"], *, cartesian: bool = Fa
               - 2 m4 lS4 q4' (cos(q4) x' + sin(q4) z')) / 2
 
     whose cross term holds the radial rate ``rho'``. Corrected (erratum of
-    ``READING.md``): the cross term is ``-2 m4 lS4 q4' (cos(q4) z' - sin(q4) x')``,
+    ``docs/paper.md``): the cross term is ``-2 m4 lS4 q4' (cos(q4) z' - sin(q4) x')``,
     from ``v_S4 = p' - lS4 q4' e_perp``. The first-principles derivation of
     :func:`symbolic_model` (``kinetic_energies["4"]``, in tree coordinates
     ``m4 (rho'^2 + (rho - lS4)^2 q4'^2) / 2 + J4 q4'^2 / 2``) equals the corrected

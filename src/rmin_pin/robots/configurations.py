@@ -4,7 +4,8 @@ Each configuration fixes the end-effector position at the time of impact, the
 direction of the end-effector velocity theta_e and the direction theta_c of the IFMD
 axis (normal to the distal arm). Co and So hit the distal arm of leg 2 (at O23 for
 R-Min, in the middle of link (2, 2) for the five-bar); Cp and Sp hit P. The angle
-theta_i of Table 4 is withheld (``READING.md``) and not stored here.
+theta_i of Table 4 is a result of the paper, not an input: it is not stored here (the
+report compares it with ``data/published_values.json``; ``docs/paper.md``).
 """
 
 from __future__ import annotations

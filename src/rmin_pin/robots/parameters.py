@@ -4,7 +4,7 @@ Every number of the robots lives here, in SI units. The URDF files under ``urdf/
 are generated from these dataclasses (:mod:`rmin_pin.robots.urdf`), and every model of the
 package reads them from here.
 
-Conventions (``READING.md``): the plane of motion is (A, x, z), z points up, gravity
+Conventions (``docs/paper.md``): the plane of motion is (A, x, z), z points up, gravity
 is ``-g`` along z, the motors sit at ``O11 = (-0.125, 0)`` and ``O21 = (+0.125, 0)``,
 and joint angles are relative (Eq. 1).
 """
@@ -117,7 +117,7 @@ class PreloadSpring:
     ----------
     stiffness : float
         Stiffness of one spring of the set [N/m]. The project reads Table 1's kt as
-        the total stiffness of the set (``count = 1``); see ``READING.md``.
+        the total stiffness of the set (``count = 1``); see ``docs/paper.md``.
     free_length : float
         Free length l0 [m].
     count : int

@@ -14,7 +14,7 @@ supplies the static motor torques.
 Coordinates ``qt = [qd; p; qa]`` (8 for R-Min, 6 for the five-bar). With ``H`` the
 Hessian of ``U + Ua + phi^T lam`` w.r.t. ``qt`` and ``Z`` an orthonormal basis of the
 kernel of ``d phi / d qt`` (dimension 4 for R-Min, 2 for the five-bar: the printed
-``Z in R^{8x2}`` is an erratum, ``READING.md``), a small generalised force ``d tau``
+``Z in R^{8x2}`` is an erratum, ``docs/paper.md``), a small generalised force ``d tau``
 moves the robot by ``d qt = S d tau`` with the softness (Eqs. C4-C5)
 
     S = Z (Z^T H Z)^-1 Z^T.
