@@ -9,6 +9,7 @@ __all__ = [
     "DesignMismatchError",
     "ClosureError",
     "ConvergenceError",
+    "NumericalError",
     "NoEquilibriumError",
     "SingularityError",
     "WorkspaceError",
@@ -55,6 +56,12 @@ class ClosureError(RMinError):
 
 class ConvergenceError(RMinError):
     """A numerical solver did not converge (the message names the input)."""
+
+
+class NumericalError(RMinError, FloatingPointError):
+    """A computation on finite input overflowed or a simulation diverged: its result
+    would hold an infinite or NaN value (the message names the state, e.g. a rate so
+    large that its square overflows). No NaN leaves a public function."""
 
 
 class NoEquilibriumError(RMinError):

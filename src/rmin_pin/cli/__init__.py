@@ -7,7 +7,8 @@ parsed arguments, returning an exit code). Modules are discovered automatically.
 Exit codes: 0 success; 2 an input error (a bad option value, an unphysical design
 parameter, a malformed file: one line on stderr naming it); 3 a domain failure (no
 equilibrium, outside the workspace, a solver that did not converge, a singular
-configuration: one line); 1 an unexpected error. ``--debug`` shows the traceback.
+configuration, a state whose dynamics overflow: one line); 1 an unexpected error.
+``--debug`` shows the traceback.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from rmin_pin.errors import (
     ClosureError,
     ConvergenceError,
     NoEquilibriumError,
+    NumericalError,
     RMinError,
     SingularityError,
     WorkspaceError,
@@ -33,8 +35,8 @@ __all__ = ["main", "build_parser", "EXIT_INPUT", "EXIT_DOMAIN"]
 
 EXIT_INPUT = 2  #: bad input (argparse's own code for usage errors)
 EXIT_DOMAIN = 3  #: the model has no answer for this input
-_DOMAIN_ERRORS = (ClosureError, ConvergenceError, NoEquilibriumError, SingularityError,
-                  WorkspaceError)
+_DOMAIN_ERRORS = (ClosureError, ConvergenceError, NoEquilibriumError, NumericalError,
+                  SingularityError, WorkspaceError)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
 from rmin_pin.robots.registry import ROBOT_NAMES
@@ -43,6 +44,8 @@ def run(args: argparse.Namespace) -> int:
     from rmin_pin.core.loading import load
     from rmin_pin.viz.plots_control import plot_reference, plot_tracking
 
+    if not (math.isfinite(args.rate) and args.rate > 0):
+        raise ValueError(f"--rate must be a finite frequency > 0 Hz, got {args.rate:g}")
     friction = None
     if args.viscous > 0:
         from rmin_pin.dynamics.friction import PassiveFriction

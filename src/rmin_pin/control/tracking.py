@@ -35,6 +35,7 @@ from rmin_pin.dynamics.friction import PassiveFriction
 from rmin_pin.dynamics.integrators import rk4_steps
 from rmin_pin.dynamics.plant import Backend, Plant, make_plant
 from rmin_pin.dynamics.structure import ACTUATED, mechanism_structure
+from rmin_pin.errors import NumericalError
 
 __all__ = ["TrackingResult", "initial_state", "track"]
 
@@ -212,8 +213,9 @@ def track(
     """
     if substeps < 1:
         raise ValueError(f"substeps must be >= 1, got {substeps}")
-    if t_before < 0 or t_after < 0:
-        raise ValueError("t_before and t_after must be >= 0 s")
+    if not (0 <= t_before < math.inf and 0 <= t_after < math.inf):
+        raise ValueError(f"t_before and t_after must be finite and >= 0 s, got "
+                         f"{t_before!r}, {t_after!r}")
     if controller is None:
         controller = ComputedTorqueController(robot, reference, backend=backend)
     plant = plant or make_plant(robot, backend)
@@ -264,7 +266,10 @@ def track(
         held = None if period is None else tau
         y = rk4_steps(rhs, t, y, h, n_sub, held)
         if not np.all(np.isfinite(y)):
-            raise FloatingPointError(f"{robot.name}: closed loop diverged at t = {t:.4f} s")
+            raise NumericalError(
+                f"{robot.name}: closed loop diverged at t = {t:.4f} s "
+                f"(state qg, dqg = {np.round(y, 6).tolist()})"
+            )
         if bar is not None:
             bar.update()
     if bar is not None:

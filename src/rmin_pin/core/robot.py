@@ -234,6 +234,13 @@ class Robot:
                     d = math.nan
                 if not math.isfinite(d):
                     raise ModelError(f"bad distance in point name {name!r}")
+                i, j = int(link[-2]), int(link[-1])
+                length = self.params.legs[i - 1][j - 1].length
+                if not 0.0 <= d <= length:
+                    raise ModelError(
+                        f"point {name!r} is off {link}: the distance from O{i}{j} must be in "
+                        f"[0, {length:g}] m (the link's length), got {d:g} m"
+                    )
                 return self._jid["q" + link[-2:]], np.array([d, 0.0, 0.0])
         raise ModelError(
             f"unknown point {name!r}; points of {self.name} are {', '.join(self.point_names())}"

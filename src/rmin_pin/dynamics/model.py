@@ -22,6 +22,7 @@ when the robot does.
 
 from __future__ import annotations
 
+import math
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -35,7 +36,7 @@ from rmin_pin.core import lapack
 from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.loop import Closure, loop_closure
 from rmin_pin.dynamics.structure import ACTUATED
-from rmin_pin.dynamics.validation import finite_vector, format_vector
+from rmin_pin.dynamics.validation import NUMERIC_FAILURES, finite_vector, format_vector, overflow
 from rmin_pin.errors import SingularityError
 
 __all__ = [
@@ -340,7 +341,12 @@ class ReducedModel:
         """Reduced model at ``(qg, dqg)``; see :func:`reduced_dynamics`."""
         qg_l = finite_vector("qg", qg, self.ng)
         dqg_l = finite_vector("dqg", dqg, self.ng)
-        M, c, S, q, dq, sdot, Mt, bias, geo = self.evaluate(qg_l, dqg_l)
+        try:
+            M, c, S, q, dq, sdot, Mt, bias, geo = self.evaluate(qg_l, dqg_l)
+        except NUMERIC_FAILURES as exc:  # cos(inf): an angle sum overflowed
+            raise overflow(self.name, qg_l, dqg_l, "the loop closure") from exc
+        if not math.isfinite(sum(c.tolist()) + sum(M.diagonal().tolist())):
+            raise overflow(self.name, qg_l, dqg_l, "M or c (Eq. 19)")
         return ReducedDynamics(
             robot=self.name,
             qg=np.array(qg_l),
@@ -425,6 +431,9 @@ def reduced_dynamics(robot: Robot, qg, dqg) -> ReducedDynamics:
         ``qg`` admits no loop closure.
     SingularityError
         Type-2 singularity (the links meeting at P are aligned).
+    NumericalError
+        The state is so large that ``M`` or ``c`` overflows (e.g. rates of 1e154 rad/s,
+        whose squares overflow): the message names the state; no NaN is returned.
     """
     return reduced_model(robot).reduced_dynamics(qg, dqg)
 

@@ -29,7 +29,7 @@ from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.friction import PassiveFriction
 from rmin_pin.dynamics.model import ReducedTerms, generalized_force, reduced_model, solve_reduced
 from rmin_pin.dynamics.structure import ACTUATED, mechanism_structure
-from rmin_pin.dynamics.validation import finite_vector
+from rmin_pin.dynamics.validation import NUMERIC_FAILURES, finite_vector, overflow
 
 __all__ = [
     "PLANTS",
@@ -119,7 +119,11 @@ class PinocchioPlant(Plant):
 
     def _terms(self, qg, dqg) -> ReducedTerms:
         n = self.n_g
-        return self._model.terms(finite_vector("qg", qg, n), finite_vector("dqg", dqg, n))
+        qg_l, dqg_l = finite_vector("qg", qg, n), finite_vector("dqg", dqg, n)
+        try:
+            return self._model.terms(qg_l, dqg_l)
+        except NUMERIC_FAILURES as exc:  # cos(inf): an angle sum overflowed
+            raise overflow(self._model.name, qg_l, dqg_l, "the loop closure") from exc
 
     def reduced(self, qg, dqg) -> MassAndBias:
         terms = self._terms(qg, dqg)

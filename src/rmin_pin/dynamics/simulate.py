@@ -36,7 +36,7 @@ from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.friction import PassiveFriction
 from rmin_pin.dynamics.integrators import rk4_grid
 from rmin_pin.dynamics.model import ReducedModel, reduced_model
-from rmin_pin.dynamics.validation import positive
+from rmin_pin.dynamics.validation import NUMERIC_FAILURES, overflow, positive
 from rmin_pin.errors import ClosureError, ConvergenceError, SingularityError
 
 __all__ = ["PassiveFriction", "State", "Trajectory", "simulate"]
@@ -177,6 +177,8 @@ class _Rhs:
             M, c, S, q, dq, *_ = self.rm.evaluate(yl[:ng], dqg)
         except (ClosureError, SingularityError) as exc:
             raise type(exc)(f"{exc} (at t = {t:.6g} s)") from exc
+        except NUMERIC_FAILURES as exc:  # cos(inf): the state overflowed
+            raise overflow(self.rm.name, yl[:ng], dqg, "the loop closure", t) from exc
         self.n_evaluations += 1
         tau = self._torque(t, y)
         f = -c
@@ -194,7 +196,10 @@ class _Rhs:
                 f"{self.rm.name}: reduced mass matrix not positive definite at qg = "
                 f"{yl[:ng]} (t = {t:.6g} s)"
             )
-        out = np.array(dqg + ddqg.tolist() + [tau[0] * dqg[0] + tau[1] * dqg[1], p_fric])
+        dd = ddqg.tolist()
+        if not math.isfinite(sum(dd)):  # M, c or the friction overflowed: no NaN goes on
+            raise overflow(self.rm.name, yl[:ng], dqg, "qg'' (Eq. 19)", t)
+        out = np.array(dqg + dd + [tau[0] * dqg[0] + tau[1] * dqg[1], p_fric])
         self.M, self.q, self.dq, self.tau, self.ddqg = M, q, dq, tau, ddqg
         return out
 
@@ -253,6 +258,9 @@ def simulate(
         The state reaches a type-2 singularity (the message names ``qg`` and ``t``).
     ConvergenceError
         The adaptive integrator fails (step size underflow).
+    NumericalError
+        The state overflows (e.g. rates of 1e154 rad/s): the message names the state
+        and ``t``; no NaN is returned.
     """
     rm = reduced_model(robot)
     ng = rm.ng
@@ -285,7 +293,28 @@ def simulate(
         Y = _adaptive(rhs, t, y0, rec, rtol, atol, ivp_method)
         label = f"adaptive:{ivp_method}"
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
-    return rec.trajectory(rm, label, t, Y, rhs.n_evaluations, wall, cpu)
+    return _checked(rec.trajectory(rm, label, t, Y, rhs.n_evaluations, wall, cpu))
+
+
+_SAMPLED = ("qg", "dqg", "ddqg", "tau", "q", "dq", "p", "kinetic", "gravity", "spring",
+            "motor_work", "friction_work")
+
+
+def _checked(traj: Trajectory) -> Trajectory:
+    """``traj``, or NumericalError at the first sample holding a non-finite value."""
+    bad = None
+    for name in _SAMPLED:
+        arr = getattr(traj, name)
+        ok = np.isfinite(arr) if arr.ndim == 1 else np.isfinite(arr).all(axis=1)
+        if not ok.all():
+            i = int(np.argmin(ok))
+            if bad is None or i < bad[0]:
+                bad = (i, name)
+    if bad is None:
+        return traj
+    i, name = bad
+    raise overflow(traj.robot, traj.qg[i].tolist(), traj.dqg[i].tolist(), name,
+                   float(traj.t[i]))
 
 
 class _Recorder:

@@ -11,7 +11,13 @@ from collections.abc import Iterable
 
 import numpy as np
 
-__all__ = ["finite_vector", "format_vector", "positive"]
+from rmin_pin.errors import NumericalError
+
+__all__ = ["NUMERIC_FAILURES", "finite_vector", "format_vector", "overflow", "positive"]
+
+#: what Python's math raises on an overflowed argument (``cos(inf)``: "math domain
+#: error"), turned into :class:`rmin_pin.errors.NumericalError` naming the state
+NUMERIC_FAILURES = (ValueError, OverflowError, ZeroDivisionError)
 
 
 def finite_vector(name: str, value: object, n: int) -> list[float]:
@@ -49,3 +55,26 @@ def positive(name: str, value: float) -> float:
     if not (math.isfinite(v) and v > 0.0):
         raise ValueError(f"{name} must be finite and > 0, got {value!r}")
     return v
+
+
+def overflow(robot: str, qg: Iterable[float], dqg: Iterable[float], what: str,
+             t: float | None = None) -> NumericalError:
+    """The error of a state whose dynamics are not finite (the message names the state).
+
+    Parameters
+    ----------
+    robot : str
+        Name of the robot.
+    qg, dqg : iterable of float
+        The state [rad, rad/s].
+    what : str
+        What overflowed (``"c"``, ``"qg''"``, ``"the loop closure"``...).
+    t : float, optional
+        Time of the state in a simulation [s].
+    """
+    at = "" if t is None else f" (t = {t:.6g} s)"
+    return NumericalError(
+        f"{robot}: {what} is not finite at qg = {format_vector(qg)} rad, "
+        f"dqg = {format_vector(dqg)} rad/s{at}: the state is too large for the model "
+        f"(a rate or angle whose square or sum overflows)"
+    )

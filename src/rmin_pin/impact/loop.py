@@ -17,7 +17,8 @@ before are coarse in both).
 (:class:`rmin_pin.errors.LinkCollisionError`, checked at each tick) raise before the
 impact has been measured (during the approach or the first contact); after the first
 contact is over the run stops there and the log keeps the collision (the result
-reports it). A diverging state raises FloatingPointError.
+reports it). A diverging state raises :class:`rmin_pin.errors.NumericalError` (a
+FloatingPointError) naming the state and the time.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rmin_pin.control.computed_torque import Measurement
-from rmin_pin.errors import LinkCollisionError
+from rmin_pin.errors import LinkCollisionError, NumericalError
 from rmin_pin.impact.capsules import LinkGeometry
 from rmin_pin.impact.contact import ContactModel
 
@@ -122,8 +123,8 @@ def closed_loop(
     ------
     LinkCollisionError
         Two links overlap (the message names them and the time).
-    FloatingPointError
-        The state is no longer finite.
+    NumericalError
+        The state is no longer finite (a FloatingPointError; the message names it).
     """
     period = controller.period
     n_free = max(1, round(period / dt_free))
@@ -230,7 +231,9 @@ def _first_contact_over(log: RunLog) -> bool:
 
 def _check_finite(name: str, y: np.ndarray, t: float) -> None:
     if not np.all(np.isfinite(y)):
-        raise FloatingPointError(f"{name}: simulation diverged at t = {t:.4f} s")
+        raise NumericalError(
+            f"{name}: simulation diverged at t = {t:.4f} s (state {np.round(y, 6).tolist()})"
+        )
 
 
 def restart_index(

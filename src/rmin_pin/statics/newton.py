@@ -21,10 +21,48 @@ from rmin_pin.errors import ConvergenceError, NoEquilibriumError
 from rmin_pin.statics.kkt import GeneralKKT, PlanarKKT
 from rmin_pin.statics.solver import NewtonBlocks, statics_solver
 
-__all__ = ["MAX_ITER", "TOL", "NewtonSolution", "newton_kkt", "solve_kkt"]
+__all__ = [
+    "MAX_ITER",
+    "TOL",
+    "TOL_MAX",
+    "NewtonSolution",
+    "check_solver_options",
+    "newton_kkt",
+    "solve_kkt",
+]
 
 TOL = 1e-10  #: residual tolerance of the KKT system [h; phi] (N m, N, m)
+TOL_MAX = 1e-6  #: loosest tolerance accepted: a larger residual is no equilibrium
 MAX_ITER = 50  #: Newton iterations at most
+
+
+def check_solver_options(tol: float, max_iter: int) -> None:
+    """Refuse Newton options that would return a non-equilibrium or never iterate.
+
+    Parameters
+    ----------
+    tol : float
+        Residual tolerance of Eq. (4): a finite number with ``0 < tol <= TOL_MAX``
+        (``1e-6``; the default :data:`TOL` is ``1e-10``).
+    max_iter : int
+        Newton iterations at most: an integer ``>= 1``.
+
+    Raises
+    ------
+    ValueError
+        Naming the option and the value given.
+    """
+    if tol == TOL and max_iter == MAX_ITER:  # the defaults, on the hot path
+        return
+    if isinstance(tol, bool) or not isinstance(tol, int | float | np.floating | np.integer):
+        raise ValueError(f"tol must be a real number, got {tol!r}")
+    if not (math.isfinite(tol) and 0.0 < tol <= TOL_MAX):
+        raise ValueError(
+            f"tol must be a finite residual tolerance in (0, {TOL_MAX:g}] (N m, N, m), "
+            f"got {tol!r}: a larger residual is not an equilibrium"
+        )
+    if isinstance(max_iter, bool) or not isinstance(max_iter, int | np.integer) or max_iter < 1:
+        raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
 
 
 class NewtonSolution(NamedTuple):
@@ -56,9 +94,12 @@ def newton_kkt(
     ------
     NoEquilibriumError
         If P falls on the pivot A of the preload bar at the start (rho = 0).
+    ValueError
+        If ``tol`` or ``max_iter`` is not valid (:func:`check_solver_options`).
     ConvergenceError
         If the residual does not fall below ``tol`` within ``max_iter`` iterations.
     """
+    check_solver_options(tol, max_iter)
     _, equations, unknowns, newton_flat, _, _ = blocks
     n = robot.n
     kkt_matrix, residual, evaluate = system.kkt_matrix, system.residual, system.evaluate
