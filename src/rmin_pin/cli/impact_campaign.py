@@ -17,7 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "(OUT/permissible), then write OUT/analysis.json, OUT/summary.md and Figs. 11, 13-16.",
     )
     p.add_argument("--out", type=Path, default=Path("impact_campaign"))
-    p.add_argument("--processes", type=int, default=2)
+    p.add_argument("--processes", type=int, default=2, help="worker processes (>= 1)")
     p.add_argument("--speeds", type=float, nargs="+", default=None, help="ve(tc) [m/s]")
     p.add_argument("--no-figures", action="store_true")
     p.add_argument(
@@ -28,8 +28,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from rmin_pin.files import atomic_write_text
     from rmin_pin.impact.analysis import markdown_summary
     from rmin_pin.impact.campaign import SPEEDS, paper_scenarios, run_study
+    from rmin_pin.impact.pool import check_processes
+
+    check_processes(args.processes, "--processes")
 
     scenarios = paper_scenarios(args.speeds or SPEEDS)
     records, _, analysis = run_study(
@@ -39,8 +43,8 @@ def run(args: argparse.Namespace) -> int:
         not args.no_progress,
         permissible=not args.no_permissible,
     )
-    (args.out / "analysis.json").write_text(json.dumps(analysis.as_dict(), indent=1))
-    (args.out / "summary.md").write_text(markdown_summary(analysis))
+    atomic_write_text(args.out / "analysis.json", json.dumps(analysis.as_dict(), indent=1))
+    atomic_write_text(args.out / "summary.md", markdown_summary(analysis))
     if not args.no_figures:
         from rmin_pin.viz import plots_impact as pi
 

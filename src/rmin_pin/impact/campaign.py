@@ -10,10 +10,13 @@
   head*; the head is used here (two scenarios, comparable with R-Min's).
 
 **Runner** (:func:`run_campaign`): each scenario is simulated by
-:func:`rmin_pin.impact.scenario.simulate_impact` in a pool of processes and written as one JSON
-file ``<out>/scenarios/<key>.json`` (a scenario that cannot be set up is written with
-its error). A scenario whose file exists with the same settings is not recomputed, so
-an interrupted campaign resumes where it stopped.
+:func:`rmin_pin.impact.scenario.simulate_impact` in a pool of processes that stop when
+the parent dies (:mod:`rmin_pin.impact.pool`) and written atomically as one JSON file
+``<out>/scenarios/<key>.json`` with a digest (:mod:`rmin_pin.impact.records`; a scenario
+that cannot be set up is written with its error). A scenario whose file holds a valid
+record of the same settings is not recomputed, so an interrupted campaign resumes where
+it stopped; a corrupt, edited or error record is recomputed with a warning. The folder
+is locked while a campaign writes into it.
 
 **Analysis** (:func:`analyse`): peak forces, ratios ``r = F_fivebar / F_rmin``
 (Sec. 5.3.1-5.3.2; R-Min+ against the five-bar too), the regression through the
@@ -28,17 +31,22 @@ belly 220 N) by extrapolation of that line, beside ISO/TS 15066 Annex A's estima
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
-from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import warnings
+from collections.abc import Iterable, Iterator
+from concurrent.futures import as_completed
 from dataclasses import replace
 from pathlib import Path
 
 from rmin_pin.errors import RMinError
+from rmin_pin.files import LOCK_NAME, atomic_write_text, directory_lock
 from rmin_pin.impact.analysis import CampaignAnalysis, analyse
 from rmin_pin.impact.permissible import permissible_speed
+from rmin_pin.impact.pool import check_processes, orphan_safe_pool
+from rmin_pin.impact.records import read_record, write_record
 from rmin_pin.impact.scenario import ImpactScenario, simulate_impacts
 
 __all__ = [
@@ -85,16 +93,28 @@ def _run_group(scenarios: list[ImpactScenario]) -> list[dict]:
     return out
 
 
-def _write(path: Path, record: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(record, indent=1))
-    os.replace(tmp, path)
+@contextlib.contextmanager
+def _folder_lock(out: Path) -> Iterator[None]:
+    """Hold the lock of ``out`` (:func:`rmin_pin.files.directory_lock`) unless this process
+    already holds it (:func:`run_study` locks once for the campaign and the bisections)."""
+    lock = out / LOCK_NAME
+    try:
+        held = lock.read_text().strip() == str(os.getpid())
+    except OSError:
+        held = False
+    if held:
+        yield
+        return
+    with directory_lock(out):
+        yield
 
 
-def _same(record: dict, scenario: ImpactScenario) -> bool:
-    stored = dict(record.get("scenario", {}))
-    want = json.loads(json.dumps(scenario.as_dict()))
-    return stored == want
+def _stored(path: Path, expected: dict, kind: str, what: str) -> dict | None:
+    """The trusted record in ``path``, or None (with a warning if one was refused)."""
+    found = read_record(path, expected, kind)
+    if found.record is None and found.problem != "missing":
+        warnings.warn(f"{what}: {path} {found.problem}; recomputing it", stacklevel=3)
+    return found.record
 
 
 def run_campaign(
@@ -105,6 +125,11 @@ def run_campaign(
 ) -> list[dict]:
     """Simulate the scenarios in parallel, resumably; returns their records.
 
+    Every stored record is checked (:func:`rmin_pin.impact.records.read_record`:
+    schema, digest, settings, finite values); a refused record or an error record is
+    recomputed with a warning. Records are written atomically, and the folder is locked
+    while the campaign runs.
+
     Parameters
     ----------
     out : path
@@ -112,27 +137,42 @@ def run_campaign(
     scenarios : list of ImpactScenario, optional
         Default :func:`paper_scenarios`.
     processes : int
-        Worker processes (1: in this process).
+        Worker processes, >= 1 (1: in this process). The workers stop if this process
+        dies (:mod:`rmin_pin.impact.pool`).
     progress : bool
         tqdm progress bar on stderr.
-    """
-    from tqdm import tqdm
 
+    Raises
+    ------
+    ValueError
+        ``processes`` is not an integer >= 1.
+    rmin_pin.files.OutputError
+        ``out`` is in use by another run.
+    """
+    processes = check_processes(processes)
     scenarios = paper_scenarios() if scenarios is None else list(scenarios)
     folder = Path(out) / "scenarios"
     folder.mkdir(parents=True, exist_ok=True)
+    with _folder_lock(Path(out)):
+        return _run_campaign(Path(out), folder, scenarios, processes, progress)
+
+
+def _run_campaign(out: Path, folder: Path, scenarios: list[ImpactScenario], processes: int,
+                  progress: bool) -> list[dict]:
+    from tqdm import tqdm
+
     records: dict[str, dict] = {}
     todo = []
     for s in scenarios:
         path = folder / f"{s.key}.json"
-        if path.exists():
-            try:
-                rec = json.loads(path.read_text())
-            except json.JSONDecodeError:
-                rec = None
-            if rec is not None and _same(rec, s):
-                records[s.key] = rec
-                continue
+        rec = _stored(path, s.as_dict(), "scenario", f"scenario {s.key}")
+        if rec is not None and "error" in rec:
+            warnings.warn(f"scenario {s.key}: {path} stores an error ({rec['error_type']}); "
+                          "retrying it", stacklevel=2)
+            rec = None
+        if rec is not None:
+            records[s.key] = rec
+            continue
         todo.append(s)
     bar = tqdm(
         total=len(scenarios),
@@ -149,20 +189,21 @@ def run_campaign(
         done = (_run_group(g) for g in groups.values())
         for g, recs in zip(groups.values(), done, strict=True):
             for s, rec in zip(g, recs, strict=True):
-                _write(folder / f"{s.key}.json", rec)
+                write_record(folder / f"{s.key}.json", rec)
                 records[s.key] = rec
                 bar.update()
     else:
-        with ProcessPoolExecutor(max_workers=processes) as pool:
+        with orphan_safe_pool(processes) as pool:
             futures = {pool.submit(_run_group, g): g for g in groups.values()}
             for fut in as_completed(futures):
                 for s, rec in zip(futures[fut], fut.result(), strict=True):
-                    _write(folder / f"{s.key}.json", rec)
+                    write_record(folder / f"{s.key}.json", rec)
                     records[s.key] = rec
                     bar.update()
     bar.close()
     if todo:
-        (Path(out) / "campaign_time.json").write_text(
+        atomic_write_text(
+            out / "campaign_time.json",
             json.dumps(
                 {
                     "computed": len(todo),
@@ -176,9 +217,27 @@ def run_campaign(
 
 
 def load_records(out: str | Path) -> list[dict]:
-    """All scenario records found under ``out/scenarios``."""
+    """The trusted scenario records found under ``out/scenarios``.
+
+    A record refused by :func:`rmin_pin.impact.records.read_record` is left out with a
+    warning (its settings are those it stores: only its digest, schema and values are
+    checked here).
+    """
     folder = Path(out) / "scenarios"
-    return [json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))]
+    out_records = []
+    for p in sorted(folder.glob("*.json")):
+        try:
+            stored = json.loads(p.read_bytes().decode("utf-8"))
+            expected = stored["scenario"] if isinstance(stored, dict) else None
+        except (UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError):
+            expected = None
+        rec = _stored(p, expected, "scenario", "campaign record") if expected else None
+        if expected is None:
+            warnings.warn(f"campaign record: {p} is not a scenario record; left out",
+                          stacklevel=2)
+        if rec is not None:
+            out_records.append(rec)
+    return out_records
 
 
 def tiny_scenarios() -> list[ImpactScenario]:
@@ -202,8 +261,15 @@ def run_permissible(
     ``scenarios`` give the settings. Returns ``PermissibleSpeed.as_dict()`` by key
     ``"<robot>_<config>_<body>"``.
     """
+    processes = check_processes(processes)
     folder = Path(out) / "permissible"
     folder.mkdir(parents=True, exist_ok=True)
+    with _folder_lock(Path(out)):
+        return _run_permissible(folder, records, scenarios, processes)
+
+
+def _run_permissible(folder: Path, records: list[dict], scenarios: list[ImpactScenario],
+                     processes: int) -> dict:
     by_key = {s.key: s for s in scenarios}
     groups: dict[str, tuple[ImpactScenario, list]] = {}
     for rec in records:
@@ -220,20 +286,19 @@ def run_permissible(
     for key, (s, curve) in groups.items():
         path = folder / f"{key}.json"
         stamp = {"scenario": s.as_dict(), "curve": sorted(curve)}
-        if path.exists():
-            rec = json.loads(path.read_text())
-            if rec.get("input") == json.loads(json.dumps(stamp)):
-                done[key] = rec["result"]
-                continue
+        rec = _stored(path, stamp, "permissible", f"permissible speed {key}")
+        if rec is not None:
+            done[key] = rec["result"]
+            continue
         todo.append((key, s, sorted(curve), stamp))
     tasks = [(s, curve) for _, s, curve, _ in todo]
     if processes <= 1 or len(tasks) <= 1:
         results = [_permissible_one(t) for t in tasks]
     else:
-        with ProcessPoolExecutor(max_workers=processes) as pool:
+        with orphan_safe_pool(processes) as pool:
             results = list(pool.map(_permissible_one, tasks))
     for (key, _, _, stamp), res in zip(todo, results, strict=True):
-        _write(folder / f"{key}.json", {"input": stamp, "result": res})
+        write_record(folder / f"{key}.json", {"input": stamp, "result": res})
         done[key] = res
     return done
 
@@ -247,7 +312,10 @@ def run_study(
     annex_a: bool = True,
 ) -> tuple[list[dict], dict, CampaignAnalysis]:
     """Campaign, permissible speeds by simulation and analysis (module docstring)."""
+    processes = check_processes(processes)
     scenarios = paper_scenarios() if scenarios is None else list(scenarios)
-    records = run_campaign(out, scenarios, processes, progress)
-    perm = run_permissible(out, records, scenarios, processes) if permissible else {}
+    Path(out).mkdir(parents=True, exist_ok=True)
+    with _folder_lock(Path(out)):  # one lock for both stages: no run slips in between
+        records = run_campaign(out, scenarios, processes, progress)
+        perm = run_permissible(out, records, scenarios, processes) if permissible else {}
     return records, perm, analyse(records, perm, annex_a=annex_a)
