@@ -6,6 +6,13 @@ Inequalities (minus signs restored, ``READING.md``): (11) on q11, (12) on q21,
 (16) ``-pi < theta_2 < 0``, with ``theta_i`` the angle from ``O_i1 O_i2`` to ``O_i2 P``.
 The bounds are those of ``RobotParameters.working_mode``.
 
+For the five-bar, (15)-(16) fix the working mode (elbows out) but not the assembly
+mode: near ``z ~ 0`` both intersections of the distal circles can have their elbows
+out, on either side of the line of the elbows (``det G_PD`` of opposite signs, Eq. 9).
+The working mode of Fig. 2(a) is the assembly mode with P on the right of
+``E1 -> E2`` (below the elbows, ``(P - E1) x (P - E2) < 0``, the branch of the
+dynamics' closure); the other one is reported as the violation ``"assembly"``.
+
 The straight-leg configuration (:func:`fivebar_like_guess`) is the five-bar closed form
 with distal length ``l_i2 + l_i3`` and ``q_i3 = 0``: the exact solution for the
 five-bar and the start of Newton's method for R-Min.
@@ -24,6 +31,7 @@ from rmin_pin.core.robot import Robot
 from rmin_pin.errors import NoEquilibriumError
 
 __all__ = [
+    "FOLD_ANGLE",
     "LegGeometry",
     "WorkingModeBounds",
     "canonical_angles",
@@ -33,6 +41,9 @@ __all__ = [
     "working_mode_bounds",
     "working_mode_violations",
 ]
+
+
+FOLD_ANGLE = 0.05  #: [rad] turn of a folded leg off its flat fold (``fivebar_like_guess``)
 
 
 class LegGeometry(NamedTuple):
@@ -128,8 +139,10 @@ def classify_working_mode(
             x[k] = wrap_angle(x[k])
     px, pz = x[-2], x[-1]
     (o1x, o1z), (o2x, o2z), l11, l21, _, _ = legs
-    t1 = math.atan2(pz - o1z - l11 * math.sin(q11), px - o1x - l11 * math.cos(q11)) - q11
-    t2 = math.atan2(pz - o2z - l21 * math.sin(q21), px - o2x - l21 * math.cos(q21)) - q21
+    d1x, d1z = px - o1x - l11 * math.cos(q11), pz - o1z - l11 * math.sin(q11)  # E1 -> P
+    d2x, d2z = px - o2x - l21 * math.cos(q21), pz - o2z - l21 * math.sin(q21)  # E2 -> P
+    t1 = math.atan2(d1z, d1x) - q11
+    t2 = math.atan2(d2z, d2x) - q21
     if not -pi <= t1 < pi:
         t1 = wrap_angle(t1)
     if not -pi <= t2 < pi:
@@ -150,6 +163,8 @@ def classify_working_mode(
         out.append("theta1")
     if not theta2_min < t2 < theta2_max:
         out.append("theta2")
+    if not has_distal_joint and not d1x * d2z - d1z * d2x < 0.0:
+        out.append("assembly")  # five-bar: P left of E1 -> E2, the other assembly mode
     return tuple(out), [t1, t2]
 
 
@@ -172,9 +187,10 @@ def working_mode_violations(robot: Robot, x: np.ndarray) -> tuple[tuple[str, ...
     -------
     violations : tuple of str
         Labels among ``"q11"`` (11), ``"q21"`` (12), ``"z"`` (13), ``"q13"``,
-        ``"q23"`` (14), ``"theta1"`` (15), ``"theta2"`` (16).
+        ``"q23"`` (14), ``"theta1"`` (15), ``"theta2"`` (16) and, for the five-bar,
+        ``"assembly"`` (the other assembly mode, module docstring).
     theta : numpy.ndarray
-        [theta_1, theta_2] [rad].
+        ``[theta_1, theta_2]`` [rad].
     """
     xl = np.asarray(x, dtype=float).tolist()
     out, theta = classify_working_mode(working_mode_bounds(robot), xl)
@@ -182,6 +198,17 @@ def working_mode_violations(robot: Robot, x: np.ndarray) -> tuple[tuple[str, ...
 
 
 # ------------------------------------------------------ straight-leg configuration
+def _no_straight_legs(name: str, p, i: int, dist_op: float, l1: float, l2: float) -> str:
+    """Why leg ``i`` (0-based) cannot reach ``p`` with its distal links straight."""
+    where = f"|O{i + 1}1 P| = {dist_op:.4f} m"
+    if dist_op > l1 + l2:
+        return (f"{name}: p = {np.asarray(p).tolist()} m is out of reach of leg {i + 1} "
+                f"({where}, leg reach {l1 + l2:.4f} m)")
+    return (f"{name}: p = {np.asarray(p).tolist()} m is too close to the motor axis of leg "
+            f"{i + 1} for straight distal links ({where} < |l{i + 1}2 + l{i + 1}3 - l{i + 1}1| "
+            f"= {abs(l2 - l1):.4f} m)")
+
+
 def _x_from_fivebar(robot: Robot, legs: LegGeometry, qa, pxz) -> np.ndarray:
     """Paper coordinates of the straight legs through elbows at ``qa`` and P at ``pxz``."""
     x = np.zeros(robot.n)
@@ -197,15 +224,25 @@ def _x_from_fivebar(robot: Robot, legs: LegGeometry, qa, pxz) -> np.ndarray:
 
 
 def fivebar_like_guess(
-    robot: Robot, qa=None, p=None, legs: LegGeometry | None = None
+    robot: Robot, qa=None, p=None, legs: LegGeometry | None = None, fold: bool = False
 ) -> np.ndarray:
     """Paper coordinates of the working mode of Fig. 2(a) with straight distal legs.
 
     Given ``qa`` (forward) or ``p`` (inverse), the five-bar closed-form solution
     with distal length l_i2 + l_i3 and q_i3 = 0: elbows out (theta_1 > 0 > theta_2)
     and P below the elbows. ``legs`` is the robot's :func:`leg_geometry` (by default
-    the one its :func:`working_mode_bounds` keep). Raises :class:`NoEquilibriumError`
-    if unreachable.
+    the one its :func:`working_mode_bounds` keep).
+
+    With ``fold`` (inverse only: a start for R-Min, whose distal legs bend), a point
+    ``p`` closer to a motor axis than the straight legs allow (``|O_i1 P| < l_i2 +
+    l_i3 - l_i1``) gets that leg folded back (elbow opposite P, the nearest
+    straight-leg configuration) instead of an error.
+
+    Raises
+    ------
+    NoEquilibriumError
+        No straight-leg closure: the message says whether ``p`` is beyond the reach of
+        a leg or too close to its motor axis.
     """
     if legs is None:
         legs = working_mode_bounds(robot).legs
@@ -235,10 +272,22 @@ def fivebar_like_guess(
     for i, (o, l1, l2) in enumerate(((o1, prox[0], dist[0]), (o2, prox[1], dist[1]))):
         sols = circle_intersections(o, l1, (p[0], p[1]), l2)
         if sols is None:
-            raise NoEquilibriumError(
-                f"{robot.name}: p = {np.asarray(p).tolist()} m is out of reach of leg {i + 1} "
-                f"(|O{i + 1}1 P| = {math.dist(o, p):.4f} m, leg reach {l1 + l2:.4f} m)"
-            )
+            dist_op = math.dist(o, p)
+            if dist_op > abs(l2 - l1) and dist_op > 0.0 or not fold:
+                raise NoEquilibriumError(_no_straight_legs(robot.name, p, i, dist_op, l1, l2))
+            # too close: the leg folded back (elbow on the far side of O_i1 from P),
+            # turned by FOLD_ANGLE to the elbow-out side of (15)-(16) (folded flat is
+            # a type-1 singularity where Newton's step is undefined)
+            q = math.atan2(o[1] - p[1], o[0] - p[0]) if dist_op > 0.0 else 0.0
+            sign = 1.0 if i == 0 else -1.0
+            for q_try in (q - FOLD_ANGLE, q + FOLD_ANGLE):
+                e = (o[0] + l1 * math.cos(q_try), o[1] + l1 * math.sin(q_try))
+                ux, uz = math.cos(q_try), math.sin(q_try)
+                if sign * (ux * (p[1] - e[1]) - uz * (p[0] - e[0])) > 0.0:
+                    q = q_try
+                    break
+            qa_out.append(q)
+            continue
 
         # elbow out: theta_1 > 0 (P to the left of u11), theta_2 < 0
         def cross(e, o=o):

@@ -167,9 +167,8 @@ def search(
     n_trials, population, seed : int
         Designs evaluated, NSGA-II population size, seed of the sampler.
     references : bool
-        Also evaluate the paper's three robots (not part of the search).
-    other parameters
-        As :func:`rmin_pin.explore.sweep.explore`.
+        Also evaluate the paper's three robots (not part of the search). The other
+        parameters are those of :func:`rmin_pin.explore.sweep.explore`.
 
     Raises
     ------

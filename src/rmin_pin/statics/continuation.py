@@ -96,6 +96,7 @@ def mirror_code(code: np.ndarray) -> np.ndarray:
 _INSIDE, _REACH, _NOEQ, _NOCONV = 0, 1, 2, 3
 _TYPE1, _TYPE2, _UNSTABLE, _UNREACHED = 4, 5, 6, 15
 _BY_LABEL = {lab: int(Exclusion[lab.upper()]) for lab in VIOLATION_LABELS[:-1]}
+_BY_LABEL["assembly"] = _TYPE2  # five-bar: the other assembly mode (det G_PD < 0), no bit
 
 
 def _rank(code: int) -> int:
@@ -261,7 +262,7 @@ class _Grid:
         o.method[cell] = method
         bits = 0
         for label in res.labels:
-            bits |= VIOLATION_BIT[label]
+            bits |= VIOLATION_BIT.get(label, 0)
         o.violations[cell] = bits
         eq, ks = res.eq, res.ks
         if eq is not None and ks is not None:

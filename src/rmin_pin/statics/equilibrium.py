@@ -33,7 +33,7 @@ from rmin_pin.core.working_mode import (
     fivebar_like_guess,
     working_mode_violations,
 )
-from rmin_pin.errors import NoEquilibriumError
+from rmin_pin.errors import ConvergenceError, NoEquilibriumError
 from rmin_pin.statics.newton import MAX_ITER, TOL, NewtonSolution, newton_kkt, solve_kkt
 from rmin_pin.statics.solver import NewtonBlocks, StaticsSolver, statics_solver
 from rmin_pin.statics.stability import is_stable, kernel_basis, reduced_hessian_eigenvalues
@@ -63,11 +63,11 @@ class Equilibrium:
     robot : str
         Name of the robot.
     qa : numpy.ndarray
-        Motor angles [q11, q21] [rad].
+        Motor angles ``[q11, q21]`` [rad].
     qd : numpy.ndarray
         Passive angles [q12, q13, q22, q23] (R-Min) or [q12, q22] (five-bar) [rad].
     p : numpy.ndarray
-        End-effector position [x, z] [m].
+        End-effector position ``[x, z]`` [m].
     lam : numpy.ndarray
         Lagrange multipliers of phi = [phi_1; phi_2] (Eq. 3) [N]: -lam_i is the force
         that the joint at P exerts on the tip of leg i.
@@ -268,22 +268,33 @@ def _start(robot: Robot, solver: StaticsSolver, guess, fixed: str, value: np.nda
     """Initial ``[x_tree; lam]`` of Newton: working-mode guess, raw x, or a predictor.
 
     ``lam = nan`` asks :func:`rmin_pin.statics.newton.newton_kkt` for the least-squares
-    multipliers.
+    multipliers. Also returns, for an R-Min point too close to a motor axis for straight
+    legs (started with that leg folded), the straight-leg error (else None).
     """
     exact = solver.structure.straight_legs_exact
     if isinstance(guess, Equilibrium) and not exact:
         require_design(robot, guess.design_hash, guess.robot, "the guess, an equilibrium")
         if guess.hessian is not None:
-            return _predict(solver.blocks(fixed), guess, robot, value)
+            return _predict(solver.blocks(fixed), guess, robot, value), None
     layout = solver.layout
     n = layout.n
     z = np.full(n + 4, math.nan)
     if guess is None or exact:
-        # the five-bar's closed form is exact: no need of a guess
-        key = "qa" if fixed == "qa" else "p"
-        x0 = fivebar_like_guess(robot, legs=solver.legs, **{key: value})
+        # the five-bar's closed form is exact: no need of a guess; R-Min's distal legs
+        # bend, so a point too close to a motor axis for straight legs starts folded
+        if fixed == "qa":
+            x0 = fivebar_like_guess(robot, legs=solver.legs, qa=value)
+        else:
+            try:
+                x0 = fivebar_like_guess(robot, legs=solver.legs, p=value)
+            except NoEquilibriumError as exc:
+                if exact:
+                    raise
+                x0 = fivebar_like_guess(robot, legs=solver.legs, p=value, fold=True)
+                z[:n] = x0[layout.x_of_tree]
+                return z, exc
         z[:n] = x0[layout.x_of_tree]
-        return z
+        return z, None
     if isinstance(guess, Equilibrium):
         x0 = guess.x
         z[n:] = guess.lam
@@ -294,7 +305,7 @@ def _start(robot: Robot, solver: StaticsSolver, guess, fixed: str, value: np.nda
     else:
         x0[-2:] = value
     z[:n] = x0[layout.x_of_tree]
-    return z
+    return z, None
 
 
 def _check_forces(payload: float, forces) -> tuple[PointForce, ...]:
@@ -316,9 +327,15 @@ def _solve(robot, fixed, value, guess, payload, forces, check_working_mode, tol,
     value = check_vector(fixed, value, 2)
     forces = _check_forces(payload, forces)
     solver = statics_solver(robot)
-    z = _start(robot, solver, guess, fixed, value)
+    z, folded = _start(robot, solver, guess, fixed, value)
     blocks = solver.forward if fixed == "qa" else solver.inverse
-    sol = newton_kkt(robot, solver.kkt(robot, forces), blocks, z, payload, tol, max_iter)
+    try:
+        sol = newton_kkt(robot, solver.kkt(robot, forces), blocks, z, payload, tol, max_iter)
+    except ConvergenceError as exc:
+        if folded is None:
+            raise
+        raise NoEquilibriumError(f"{folded}; Newton from the folded leg did not converge "
+                                 f"either") from exc
     eq = _equilibrium(robot, solver, sol, payload, forces)
     if check_working_mode and eq.violations:
         unit = "rad" if fixed == "qa" else "m"
@@ -351,7 +368,7 @@ def forward_geometrico_static(
     robot : Robot
         The robot (:func:`rmin_pin.load`).
     qa : array_like, shape (2,)
-        Motor angles [q11, q21] [rad].
+        Motor angles ``[q11, q21]`` [rad].
     guess : Equilibrium or array_like, optional
         Warm start (e.g. the solution at a neighbouring ``qa``), or paper coordinates
         ``[qa; qd; p]``. Default: the working mode of Fig. 2(a).
@@ -362,12 +379,15 @@ def forward_geometrico_static(
     check_working_mode : bool
         Raise :class:`NoEquilibriumError` if the solution violates (11)-(16).
     tol, max_iter : float, int
-        Residual tolerance of Eq. (4) and iteration limit of Newton's method.
+        Residual tolerance of Eq. (4), finite in ``(0, 1e-6]`` (default ``1e-10``), and
+        iteration limit of Newton's method, an integer ``>= 1``
+        (:func:`rmin_pin.statics.newton.check_solver_options`).
 
     Raises
     ------
     ValueError
-        If ``qa`` is not a finite array of shape (2,).
+        If ``qa`` is not a finite array of shape (2,), or ``tol`` or ``max_iter`` is
+        not valid.
     NoEquilibriumError
         No closure, or the equilibrium leaves the working mode.
     ConvergenceError
