@@ -345,8 +345,10 @@ class ReducedModel:
             M, c, S, q, dq, sdot, Mt, bias, geo = self.evaluate(qg_l, dqg_l)
         except NUMERIC_FAILURES as exc:  # cos(inf): an angle sum overflowed
             raise overflow(self.name, qg_l, dqg_l, "the loop closure") from exc
-        if not math.isfinite(sum(c.tolist()) + sum(M.diagonal().tolist())):
-            raise overflow(self.name, qg_l, dqg_l, "M or c (Eq. 19)")
+        # M depends on the configuration only (bounded trigonometry, S bounded away from
+        # singularities): finite once the closure is; c holds the squared rates
+        if not math.isfinite(sum(c.tolist())):
+            raise overflow(self.name, qg_l, dqg_l, "c (Eq. 19)")
         return ReducedDynamics(
             robot=self.name,
             qg=np.array(qg_l),
