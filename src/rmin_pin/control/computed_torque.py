@@ -54,7 +54,7 @@ from rmin_pin.control.trajectory import MotorReference
 from rmin_pin.core.geometry import wrap_angle
 from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.plant import Backend, Plant, make_plant
-from rmin_pin.dynamics.structure import ACTUATED, mechanism_structure
+from rmin_pin.dynamics.structure import mechanism_structure
 from rmin_pin.errors import ClosureError, SingularityError
 
 __all__ = [
@@ -68,8 +68,6 @@ __all__ = [
 ]
 
 Mode = Literal["tracking", "gravity_compensation"]
-
-_UNACTUATED = slice(ACTUATED.stop, None)  # qu = qg[2:] = [q12, q22] of R-Min (Eq. 20)
 
 
 @dataclass(frozen=True)
@@ -146,6 +144,37 @@ class ControllerTick:
     command: np.ndarray
     tau: np.ndarray
     mode: str
+
+
+def _schur(M: list, c: list, name: str, qg) -> tuple[list, list]:
+    """``Lambda = M11 - M12 M22^-1 M21``, ``b = c1 - M12 M22^-1 c2`` (Eq. 21) on floats.
+
+    ``M`` (4 x 4) and ``c`` (4) as nested lists, ``qa`` first; the explicit inverse of
+    the 2 x 2 block ``M22``.
+
+    Raises
+    ------
+    SingularityError
+        If ``M22`` is singular.
+    """
+    d11, d12, d21, d22 = M[2][2], M[2][3], M[3][2], M[3][3]
+    det = d11 * d22 - d12 * d21
+    if not abs(det) > 1e-12 * (abs(d11) + abs(d22)) ** 2:
+        raise SingularityError(f"{name}: M22 singular at qg = {np.asarray(qg)}")
+    i11, i12, i21, i22 = d22 / det, -d12 / det, -d21 / det, d11 / det
+    # X = M22^-1 M21 (2 x 2) and y = M22^-1 c2
+    x11 = i11 * M[2][0] + i12 * M[3][0]
+    x12 = i11 * M[2][1] + i12 * M[3][1]
+    x21 = i21 * M[2][0] + i22 * M[3][0]
+    x22 = i21 * M[2][1] + i22 * M[3][1]
+    y1 = i11 * c[2] + i12 * c[3]
+    y2 = i21 * c[2] + i22 * c[3]
+    (a11, a12), (a21, a22) = M[0][2:], M[1][2:]  # M12
+    lam = [
+        [M[0][0] - (a11 * x11 + a12 * x21), M[0][1] - (a11 * x12 + a12 * x22)],
+        [M[1][0] - (a21 * x11 + a22 * x21), M[1][1] - (a21 * x12 + a22 * x22)],
+    ]
+    return lam, [c[0] - (a11 * y1 + a12 * y2), c[1] - (a21 * y1 + a22 * y2)]
 
 
 def saturate(tau: np.ndarray, limit: float) -> np.ndarray:
@@ -348,43 +377,49 @@ class ComputedTorqueController:
         M, c = self.dynamics.reduced(qg, dqg)
         if not self.structure.has_unactuated:
             return M, c
-        # M22^-1 [M21, c2] with the explicit inverse of the 2x2 block
-        A, U = ACTUATED, _UNACTUATED
-        m22 = M[U, U]
-        d11, d12, d21, d22 = m22[0, 0], m22[0, 1], m22[1, 0], m22[1, 1]
-        det = d11 * d22 - d12 * d21
-        if not abs(det) > 1e-12 * (abs(d11) + abs(d22)) ** 2:
-            raise SingularityError(f"{self.robot.name}: M22 singular at qg = {np.asarray(qg)}")
-        inv = np.array([[d22, -d12], [-d21, d11]]) / det
-        M12 = M[A, U]
-        X = inv @ M[U, :]  # [M22^-1 M21, I]
-        return M[A, A] - M12 @ X[:, A], c[A] - M12 @ (inv @ c[U])
+        lam, b = _schur(M.tolist(), c.tolist(), self.robot.name, qg)
+        return np.array(lam), np.array(b)
 
     def static_torque(self, qg: np.ndarray) -> np.ndarray:
         """Gravity (and spring) compensation ``b(qg, 0)`` [N m]."""
         return self.decoupling(qg, np.zeros_like(qg))[1]
 
+    def _command(self, qg, dqg, v: tuple[float, float]) -> list[float]:
+        """``Lambda v + b`` (Eq. 21) on floats: the tick's fast path."""
+        M, c = self.dynamics.reduced(qg, dqg)
+        if self.structure.has_unactuated:
+            lam, b = _schur(M.tolist(), c.tolist(), self.robot.name, qg)
+        else:
+            lam, b = M.tolist(), c.tolist()
+        (l11, l12), (l21, l22) = lam
+        return [l11 * v[0] + l12 * v[1] + b[0], l21 * v[0] + l22 * v[1] + b[1]]
+
     def _update(self, t: float, qa: np.ndarray, dqa: np.ndarray, exact_state) -> None:
         g = self.gains
-        qa_ref, dqa_ref, ddqa_ref = self.reference.evaluate(t)
-        e = qa_ref - qa
-        de = dqa_ref - dqa
+        (r0, r1), (dr0, dr1), (ddr0, ddr1) = self.reference.evaluate_floats(t)
+        qa0, qa1 = qa.tolist()
+        dqa0, dqa1 = dqa.tolist()
+        e0, e1, de0, de1 = r0 - qa0, r1 - qa1, dr0 - dqa0, dr1 - dqa1
+        e = np.array([e0, e1])
         if self.period is not None:
-            self._integral = self._integral + e * self.period
+            i0, i1 = self._integral.tolist()
+            self._integral = np.array([i0 + e0 * self.period, i1 + e1 * self.period])
         elif self._last_t is not None and t > self._last_t:
             self._integral = self._integral + self._last_error * (t - self._last_t)
         if self._last_t is None or t > self._last_t:
             self._last_t, self._last_error = t, e
         qg, dqg = self._state(qa, dqa, exact_state)
         if self.mode == "tracking":
-            v = ddqa_ref + g.kp * e + g.kd * de
+            kp, kd = g.kp, g.kd
+            v0, v1 = ddr0 + kp * e0 + kd * de0, ddr1 + kp * e1 + kd * de1
             if self.use_integral:
-                v = v + g.ki * self._integral
-            lam, b = self.decoupling(qg, dqg)
-            command = lam @ v + b
+                i0, i1 = self._integral.tolist()
+                v0, v1 = v0 + g.ki * i0, v1 + g.ki * i1
+            command = np.array(self._command(qg, dqg, (v0, v1)))
         else:
             command = self.static_torque(qg)
         tau = saturate(command, self.torque_limit)
+        qa_ref, dqa_ref, de = np.array([r0, r1]), np.array([dr0, dr1]), np.array([de0, de1])
         tick = ControllerTick(t, qa_ref, dqa_ref, e, de, self._integral, command, tau, self.mode)
         if self.mode == "tracking" and self.impact_detector is not None:
             if self.impact_detector(tick):

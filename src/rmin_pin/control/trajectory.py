@@ -281,6 +281,7 @@ class MotorReference:
     trajectory: CartesianTrajectory | None = field(default=None, repr=False)
 
     _coefficients: np.ndarray = field(init=False, repr=False)
+    _rows: list = field(init=False, repr=False)  # the same, per interval, as 12 floats
 
     def __post_init__(self) -> None:
         n = self.t.size
@@ -289,7 +290,9 @@ class MotorReference:
         for name in ("qa", "dqa", "ddqa"):
             if getattr(self, name).shape != (n, 2):
                 raise ValueError(f"{name} must have shape ({n}, 2)")
-        object.__setattr__(self, "_coefficients", _hermite_coefficients(self))
+        coefficients = _hermite_coefficients(self)
+        object.__setattr__(self, "_coefficients", coefficients)
+        object.__setattr__(self, "_rows", coefficients.reshape(n - 1, 12).tolist())
 
     @property
     def dt(self) -> float:
@@ -301,12 +304,17 @@ class MotorReference:
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(qa*, qa*', qa*'')`` at time ``t`` [s] (quintic Hermite interpolation)."""
+        qa, dqa, ddqa = self.evaluate_floats(t)
+        return np.array(qa), np.array(dqa), np.array(ddqa)
+
+    def evaluate_floats(self, t: float) -> tuple[tuple, tuple, tuple]:
+        """:meth:`evaluate` as pairs of floats (the controller's fast path, 1 kHz)."""
         ts = self.t
-        t0, t1 = ts[0], ts[-1]
+        t0, t1 = float(ts[0]), float(ts[-1])
         if t <= t0:
-            return self.qa[0].copy(), np.zeros(2), np.zeros(2)
+            return tuple(self.qa[0].tolist()), (0.0, 0.0), (0.0, 0.0)
         if t >= t1:
-            return self.qa[-1].copy(), np.zeros(2), np.zeros(2)
+            return tuple(self.qa[-1].tolist()), (0.0, 0.0), (0.0, 0.0)
         n = ts.size - 1
         h = (t1 - t0) / n
         u = (t - t0) / h
@@ -314,14 +322,31 @@ class MotorReference:
         r = u - k
         if r < 1e-9 or r > 1.0 - 1e-9:
             j = k if r < 0.5 else k + 1
-            return self.qa[j].copy(), self.dqa[j].copy(), self.ddqa[j].copy()
+            return (
+                tuple(self.qa[j].tolist()),
+                tuple(self.dqa[j].tolist()),
+                tuple(self.ddqa[j].tolist()),
+            )
         r2 = r * r
         r3 = r2 * r
-        c = self._coefficients[k]  # (6, 2): monomial coefficients in r
-        y = c[0] + r * c[1] + r2 * c[2] + r3 * c[3] + r2 * r2 * c[4] + r3 * r2 * c[5]
-        dy = c[1] + 2.0 * r * c[2] + 3.0 * r2 * c[3] + 4.0 * r3 * c[4] + 5.0 * r2 * r2 * c[5]
-        ddy = 2.0 * c[2] + 6.0 * r * c[3] + 12.0 * r2 * c[4] + 20.0 * r3 * c[5]
-        return y, dy / h, ddy / (h * h)
+        r4, r5 = r2 * r2, r3 * r2
+        hh = h * h
+        # monomial coefficients in r, c[i] of motor j at 2 i + j (the order of the array)
+        c0, d0, c1, d1, c2, d2, c3, d3, c4, d4, c5, d5 = self._rows[k]
+        return (
+            (
+                c0 + r * c1 + r2 * c2 + r3 * c3 + r4 * c4 + r5 * c5,
+                d0 + r * d1 + r2 * d2 + r3 * d3 + r4 * d4 + r5 * d5,
+            ),
+            (
+                (c1 + 2.0 * r * c2 + 3.0 * r2 * c3 + 4.0 * r3 * c4 + 5.0 * r2 * r2 * c5) / h,
+                (d1 + 2.0 * r * d2 + 3.0 * r2 * d3 + 4.0 * r3 * d4 + 5.0 * r2 * r2 * d5) / h,
+            ),
+            (
+                (2.0 * c2 + 6.0 * r * c3 + 12.0 * r2 * c4 + 20.0 * r3 * c5) / hh,
+                (2.0 * d2 + 6.0 * r * d3 + 12.0 * r2 * d4 + 20.0 * r3 * d5) / hh,
+            ),
+        )
 
     def cartesian(self, t: float) -> np.ndarray:
         """Reference end-effector position ``p*(t)`` [m]."""
