@@ -4,9 +4,11 @@
    along ``theta_e``, travelled with a quintic ramp up to the speed ``ve`` (peak
    acceleration ``accel``), a stretch at constant speed through ``p(tc)`` and a ramp
    down beyond it (which the robot never reaches: it hits the IFMD). Motor
-   references by the quasi-static inverse
-   (:func:`rmin_pin.control.trajectory.motor_reference`); the whole path must lie in
-   the torque-limited workspace.
+   references by the quasi-static inverse along that line
+   (:mod:`rmin_pin.control.line_reference`: solved at nodes every 6 mm, shared by
+   the calibration passes, interpolated in the arc length; the samples agree with
+   :func:`rmin_pin.control.trajectory.motor_reference`'s to 1e-9 rad); the whole
+   path must lie in the torque-limited workspace.
 2. **Free runs** (no IFMD, :func:`free_run`): the closed loop of the control issue
    (Eq. 22 on the encoder estimate for R-Min, computed torque for the five-bar,
    1 kHz, saturation) on the plant until P crosses ``p(tc)``.
@@ -28,12 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from rmin_pin.control.computed_torque import ComputedTorqueController, TrackingErrorDetector
-from rmin_pin.control.trajectory import (
-    CartesianLine,
-    CartesianTrajectory,
-    MotorReference,
-    motor_reference,
-)
+from rmin_pin.control.line_reference import LineStatics, line_motor_reference
+from rmin_pin.control.trajectory import CartesianLine, CartesianTrajectory, MotorReference
 from rmin_pin.core.robot import Robot
 from rmin_pin.errors import ImpactSetupError, MotorSaturationError, WorkspaceError
 from rmin_pin.impact.capsules import LinkGeometry
@@ -49,6 +47,7 @@ __all__ = [
     "free_run",
     "calibrate_approach",
     "SPEED_TARGET",
+    "approach_line",
 ]
 
 SPEED_TARGET = 0.005  # relative, goal of the speed correction of the free run
@@ -202,6 +201,9 @@ class FreeRun:
         Whether ``problem`` is a motor saturation.
     log : RunLog
         The run, with a checkpoint at every controller tick.
+    statics : LineStatics or None
+        The quasi-static inverse along the approach line, with the nodes of this run
+        (the next pass of the calibration reuses them).
     """
 
     reference: MotorReference
@@ -213,6 +215,7 @@ class FreeRun:
     problem: str | None
     saturated: bool
     log: RunLog
+    statics: LineStatics | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -236,17 +239,24 @@ def _controller(robot: Robot, ref: MotorReference, threshold: float) -> Computed
     return ComputedTorqueController(robot, ref, impact_detector=det)
 
 
-def _reference(robot, config, speed, accel) -> tuple[MotorReference, float]:
+def approach_line(robot: Robot, config: ImpactConfiguration) -> LineStatics:
+    """The quasi-static inverse along the approach line through ``p(tc)`` (no node yet)."""
+    e = np.array([math.cos(config.theta_e), math.sin(config.theta_e)])
+    return LineStatics(robot, np.asarray(config.p, dtype=float), e)
+
+
+def _reference(robot, config, speed, accel, statics) -> tuple[MotorReference, float, LineStatics]:
+    """Motor reference of the approach (sampled every 2 ms) from the line's nodes."""
     traj, t_ref = approach_trajectory(config, speed, accel)
     try:
-        ref = motor_reference(robot, traj, dt=2e-3)
+        ref, statics = line_motor_reference(statics, traj, dt=2e-3)
     except WorkspaceError as exc:
         raise WorkspaceError(
             f"{robot.name} {config.name} at {speed:.3g} m/s: the approach to "
             f"p(tc) = {list(config.p)} m along theta_e = "
             f"{math.degrees(config.theta_e):.1f} deg leaves the workspace: {exc}"
         ) from exc
-    return ref, t_ref
+    return ref, t_ref, statics
 
 
 def initial_qg(robot: Robot, ref: MotorReference) -> np.ndarray:
@@ -257,11 +267,16 @@ def initial_qg(robot: Robot, ref: MotorReference) -> np.ndarray:
 
 def free_run(
     plant, geometry: LinkGeometry, config: ImpactConfiguration, st: ApproachSettings,
-    command: float, accel: float,
+    command: float, accel: float, statics: LineStatics | None = None,
 ) -> FreeRun:  # fmt: skip
-    """Free run at the cruise speed ``command`` to the crossing of ``p(tc)``."""
+    """Free run at the cruise speed ``command`` to the crossing of ``p(tc)``.
+
+    ``statics``: the nodes of the approach line known so far (:func:`approach_line`).
+    """
     robot = plant.robot
-    ref, t_ref = _reference(robot, config, command, accel)
+    if statics is None:
+        statics = approach_line(robot, config)
+    ref, t_ref, statics = _reference(robot, config, command, accel, statics)
     ctl = _controller(robot, ref, st.detector_threshold)
     y0 = plant.initial_state(initial_qg(robot, ref))
     pc = np.asarray(config.p, dtype=float)
@@ -285,7 +300,7 @@ def free_run(
     t_sat = None if sat.size == 0 else float(ts[sat[0]])
 
     def out(state, time, v, problem, saturated=False) -> FreeRun:
-        return FreeRun(ref, command, accel, state, time, v, problem, saturated, log)
+        return FreeRun(ref, command, accel, state, time, v, problem, saturated, log, statics)
 
     if prog[k] < 0 or k == 0:
         why = "P does not reach p(tc)"
@@ -331,19 +346,20 @@ def calibrate_approach(
     """
     passes = 0
     problem, saturated, run = None, False, None
+    statics = approach_line(plant.robot, config)  # shared by the passes
     for factor in _ACCEL_FACTORS:
         accel = st.accel * factor
         command = st.speed
         for _ in range(_MAX_SPEED_PASSES):
             passes += 1
             try:
-                run = free_run(plant, geometry, config, st, command, accel)
+                run = free_run(plant, geometry, config, st, command, accel, statics)
             except WorkspaceError as exc:
                 if factor == 1.0:
                     raise
                 problem = f"{problem}; a gentler ramp starts outside the workspace ({exc})"
                 break
-            problem, saturated = run.problem, run.saturated
+            problem, saturated, statics = run.problem, run.saturated, run.statics
             if problem is not None:
                 break
             ratio = float(np.linalg.norm(run.ee_velocity)) / st.speed
