@@ -178,8 +178,8 @@ def _schur(M: list, c: list, name: str, qg) -> tuple[list, list]:
 
 
 def saturate(tau: np.ndarray, limit: float) -> np.ndarray:
-    """Motor torques clipped to ``[-limit, limit]`` [N m]."""
-    return np.clip(tau, -limit, limit)
+    """Motor torques clipped to ``[-limit, limit]`` [N m] (``np.clip``, without its overhead)."""
+    return np.minimum(np.maximum(tau, -limit), limit)
 
 
 class EncoderStateEstimator:

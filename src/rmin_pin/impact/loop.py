@@ -74,17 +74,19 @@ class RunLog:
     force: list = field(default_factory=list)
     depth: list = field(default_factory=list)
     links: list = field(default_factory=list)  # per-link foam forces (dict) or None
+    contacts: list = field(default_factory=list)  # ContactState at the sample, or None
     first: tuple | None = None  # (t, y) at the first step ending in contact
     checkpoints: list = field(default_factory=list)
     collision: LinkCollisionError | None = None  # a self-collision that ended the run
 
-    def append(self, t, y, tau, force=0.0, depth=0.0, links=None) -> None:
+    def append(self, t, y, tau, force=0.0, depth=0.0, links=None, contact=None) -> None:
         self.t.append(t)
         self.y.append(y)
         self.tau.append(tau)
         self.force.append(force)
         self.depth.append(depth)
         self.links.append(links)
+        self.contacts.append(contact)
 
 
 def _near(plant, y, geometry: LinkGeometry, period: float) -> float:
@@ -180,7 +182,7 @@ def closed_loop(
             cs = plant.contact(y, contact, details=True)
             if log.first is None and cs.active > 0:
                 log.first = _onset(plant, contact, tau, t - h, y0, k1, t, y, cs)
-            log.append(t, y, tau, cs.force, cs.max_depth, cs.link_forces)
+            log.append(t, y, tau, cs.force, cs.max_depth, cs.link_forces, cs)
         _check_finite(name, y, t)
         if log.first is not None and t_after is not None and t >= log.first[0] + t_after:
             break
@@ -243,11 +245,13 @@ def restart_index(
     in the impact run as in the free run.
     """
     cps = free_log.checkpoints
+    cs_next = None  # the contact at checkpoint k + 1, reused at the next k
     for k, cp in enumerate(cps):
         period = cp.controller.period
-        cs = plant.contact(cp.y, contact)
+        cs = cs_next if cs_next is not None else plant.contact(cp.y, contact)
         if cs.active > 0 or cs.gap < near + _near(plant, cp.y, geometry, period):
             return k
-        if k + 1 < len(cps) and plant.contact(cps[k + 1].y, contact).active > 0:
+        cs_next = plant.contact(cps[k + 1].y, contact) if k + 1 < len(cps) else None
+        if cs_next is not None and cs_next.active > 0:
             return k  # tick k would end in contact: integrated again at the fine step
     return len(cps) - 1

@@ -135,9 +135,9 @@ class TreePlant(_Common):
         q, v = self.tree_state(y)
         return self.tree.kinetic_energy(q, v)
 
-    def closure_forces(self, y, tau, contact: ContactModel | None) -> np.ndarray:
-        """Closure contact forces (3 per closure) at state ``y`` [N]."""
-        self.rhs(y, tau, contact)
+    def closure_forces(self, y, tau, contact: ContactModel | None, cs=None) -> np.ndarray:
+        """Closure contact forces (3 per closure) at state ``y`` [N] (``cs`` as in rhs)."""
+        self.rhs(y, tau, contact, cs)
         return self.tree.multipliers()
 
     def closure_drift(self, y) -> float:
@@ -193,13 +193,14 @@ class ReducedPlant(_Common):
         rd = self._reduced(y)
         return 0.5 * float(rd.dqg @ rd.M @ rd.dqg)
 
-    def closure_forces(self, y, tau, contact: ContactModel | None) -> np.ndarray:
-        """Multipliers of Eq. (17) at state ``y`` [N] (x, z per closure)."""
+    def closure_forces(self, y, tau, contact: ContactModel | None, cs=None) -> np.ndarray:
+        """Multipliers of Eq. (17) at state ``y`` [N] (x, z per closure; ``cs`` as in rhs)."""
         rd = self._reduced(y)
-        ddqg = self.rhs(y, tau, contact)[self.npos : 2 * self.npos]
         q_force = None
         if contact is not None:
-            q_force = self.contact(y, contact).generalized_force
+            cs = cs if cs is not None else self.contact(y, contact)
+            q_force = cs.generalized_force
+        ddqg = self.rhs(y, tau, contact, cs)[self.npos : 2 * self.npos]
         return rd.multipliers(ddqg, tau, q_force)
 
     def closure_drift(self, y) -> float:

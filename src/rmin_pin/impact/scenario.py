@@ -499,7 +499,12 @@ def _result(setup, approach, s, ifmd: IFMD, face, pl, contact, log, t_end, energ
     qg = qs[:, g_idx]
     snap_k = int(np.argmin(np.abs(ts - (t1 + 0.1))))
     stride = max(1, ts.size // 200)
-    lam = [plant.closure_forces(ys[i], log.tau[i], contact) for i in range(0, ts.size, stride)]
+    # the contact of each fine step is in the log; off the foam (depth 0) it adds nothing
+    lam = [
+        plant.closure_forces(ys[i], log.tau[i], contact if depth[i] > 0.0 else None,
+                             log.contacts[i])  # fmt: skip
+        for i in range(0, ts.size, stride)
+    ]
     drift = [plant.closure_drift(ys[i]) for i in range(0, ts.size, stride)]
     lam_max = float(max(np.max(np.abs(x)) for x in lam))
     q1, dq1 = plant.tree_state(y1)
