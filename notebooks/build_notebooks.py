@@ -213,7 +213,7 @@ MY_DESIGN = [
     new_code_cell(
         SETUP + "\n"
         "changes = {'spring.stiffness': 150.0,   # [N/m], R-Min: 111.2\n"
-        "           'stop.angle_deg': 10}        # [deg], mechanical stop of q13, q23\n"
+        "           'stop.angle_deg': 5}         # [deg], mechanical stop of q13, q23\n"
         "mine = rmin_pin.load('rmin', **changes)\n"
         "rmin = rmin_pin.load('rmin')\n"
         "print(mine.name, mine.params.preload.spring)"
