@@ -28,7 +28,6 @@ from math import atan2, cos, sin, sqrt
 import numpy as np
 import pinocchio as pin
 
-from rmin_pin.core.geometry import polar_chain_rule
 from rmin_pin.core.robot import PointForce, Robot
 from rmin_pin.robots.parameters import GRAVITY
 from rmin_pin.statics.stability import ALIGNED_LINKS_DET, pencil_eigenvalues
@@ -224,12 +223,27 @@ class PlanarKKT:
         if self.has_preload_bar:
             kt, l4, lf = self._spring
             h44, h4r, hr4, hrr = d[2 * kk :]
-            bar = polar_chain_rule(
-                px, pz, tau[m], tau[m + 1] - kt * (l4 - rho - lf), h44, h4r, hr4, hrr + kt
+            # spring (A7) on rho, then the polar map (q4, rho) -> (x, z): the arithmetic
+            # of core.geometry.polar_chain_rule written out here, where a call and its
+            # record cost ~1 us per evaluation (tests hold it against GeneralKKT, which
+            # calls polar_chain_rule)
+            g4, gr, hrr = tau[m], tau[m + 1] - kt * (l4 - rho - lf), hrr + kt
+            r2 = px * px + pz * pz
+            r = math.sqrt(r2)
+            ta, tb, tc, td = -pz / r2, px / r2, px / r, pz / r
+            u11, u12 = h44 * ta + h4r * tc, h44 * tb + h4r * td
+            u21, u22 = hr4 * ta + hrr * tc, hr4 * tb + hrr * td
+            w1, w2 = g4 / (r2 * r2), gr / (r2 * r)
+            cross = w1 * (pz * pz - px * px) - w2 * px * pz
+            wxz = 2 * w1 * px * pz
+            written += (
+                ta * u11 + tc * u21 + wxz + w2 * pz * pz,
+                ta * u12 + tc * u22 + cross,
+                tb * u11 + td * u21 + cross,
+                tb * u12 + td * u22 - wxz + w2 * px * px,
             )
-            written += bar[2:]
-            grad_x = bar.grad_x - (lam1x + lam2x)
-            grad_z = bar.grad_z - (lam1z + lam2z)
+            grad_x = ta * g4 + tc * gr - (lam1x + lam2x)
+            grad_z = tb * g4 + td * gr - (lam1z + lam2z)
         else:
             grad_x, grad_z = -(lam1x + lam2x), -(lam1z + lam2z)
         self.kkt_matrix.flat[self._flat_write] = written
