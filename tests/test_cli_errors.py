@@ -95,3 +95,14 @@ def test_a_folder_in_use_is_refused(tmp_path):
     with directory_lock(tmp_path) as lock:
         assert lock.read_text() == str(os.getpid())
     assert not (tmp_path / LOCK_NAME).exists()
+
+
+def test_a_command_refuses_a_folder_in_use(tmp_path, capsys):
+    import os
+
+    from rmin_pin.files import LOCK_NAME
+
+    (tmp_path / LOCK_NAME).write_text(str(os.getppid()))  # held by a live process
+    assert main(["stiffness", "--out", str(tmp_path)]) == EXIT_INPUT
+    assert "in use" in capsys.readouterr().err
+    assert not (tmp_path / "stiffness.json").exists()

@@ -29,12 +29,14 @@ from rmin_pin.errors import (
     SingularityError,
     WorkspaceError,
 )
-from rmin_pin.files import OutputError, output_directory
+from rmin_pin.files import OutputError, directory_lock, output_directory
 
 __all__ = ["main", "build_parser", "EXIT_INPUT", "EXIT_DOMAIN"]
 
 EXIT_INPUT = 2  #: bad input (argparse's own code for usage errors)
 EXIT_DOMAIN = 3  #: the model has no answer for this input
+#: Commands whose library call takes the output folder's lock itself.
+_LOCKS_ITSELF = ("report", "impact-campaign")
 _DOMAIN_ERRORS = (ClosureError, ConvergenceError, NoEquilibriumError, NumericalError,
                   SingularityError, WorkspaceError)
 
@@ -82,11 +84,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         out = getattr(args, "out", None)
-        if args.command != "design" and isinstance(out, str | Path) and Path(out).exists():
+        folder = args.command != "design" and isinstance(out, str | Path)
+        if folder and Path(out).exists():
             output_directory(out)  # an existing file where a folder is needed
         html = getattr(args, "html", None)
         if isinstance(html, str) and Path(html).is_dir():
             raise OutputError(f"--html {html}: is a folder, expected a file name")
+        if folder and Path(out).is_dir() and args.command not in _LOCKS_ITSELF:
+            with directory_lock(out):  # two runs never write into one folder
+                return int(args.func(args) or 0)
         return int(args.func(args) or 0)
     except (RMinError, ValueError, TypeError, OSError) as exc:
         if args.debug:

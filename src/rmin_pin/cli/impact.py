@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
+from rmin_pin.files import atomic_write_text
 from rmin_pin.impact.ifmd import BODY_PARTS
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 
@@ -75,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     )
     result = simulate_impact(scenario)
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "impact.json").write_text(json.dumps(result.summary(), indent=1))
+    atomic_write_text(args.out / "impact.json", json.dumps(result.summary(), indent=1))
     plt.close(plot_force_profile(result, args.out / "impact.png"))
     s = result.summary(profile=False)
     print(

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from rmin_pin.cli._design_args import add_design_arguments, robot_from_args
+from rmin_pin.files import atomic_write_text
 from rmin_pin.statics.equilibrium import forward_geometrico_static
 
 
@@ -145,6 +146,6 @@ def _run(args: argparse.Namespace) -> int:
             spring=tr.spring,
         )
         summary["trajectory"] = "trajectory.npz"
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
     print(json.dumps(summary, indent=2))
     return 0

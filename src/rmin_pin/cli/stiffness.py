@@ -9,6 +9,7 @@ import math
 from pathlib import Path
 
 from rmin_pin.cli._design_args import add_design_arguments, robot_from_args
+from rmin_pin.files import atomic_write_text
 from rmin_pin.robots.configurations import (
     IMPACT_CONFIGURATIONS,
     contact_point,
@@ -67,6 +68,6 @@ def run(args: argparse.Namespace) -> int:
 
     plt.close(stiffness_ellipses_figure([(f"at {point}", [case])], out / "stiffness.png"))
     text = json.dumps(a.as_dict(), indent=2)
-    (out / "stiffness.json").write_text(text + "\n")
+    atomic_write_text(out / "stiffness.json", text + "\n")
     print(text)
     return 0

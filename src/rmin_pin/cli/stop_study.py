@@ -6,7 +6,7 @@ import argparse
 import json
 
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
-from rmin_pin.files import output_directory
+from rmin_pin.files import atomic_write_text, output_directory
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     )
     record = study.as_dict() | {"table": study.table()}
     name = study.base
-    (out / f"stop_study_{name}.json").write_text(json.dumps(record, indent=1))
+    atomic_write_text(out / f"stop_study_{name}.json", json.dumps(record, indent=1))
     stop_study_figure(record, out / f"stop_study_{name}.png")
     for row in study.table():
         print(json.dumps(row))

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 from rmin_pin.cli._design_args import add_design_arguments, robot_from_args
+from rmin_pin.files import atomic_write_text
 from rmin_pin.robots.registry import ROBOT_NAMES
 
 
@@ -96,6 +97,6 @@ def run(args: argparse.Namespace) -> int:
         "substeps": args.substeps,
         "viscous_friction": args.viscous,
     }
-    (out / "tracking_summary.json").write_text(json.dumps(summary, indent=2))
+    atomic_write_text(out / "tracking_summary.json", json.dumps(summary, indent=2))
     print(json.dumps(summary, indent=2))
     return 0

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 from rmin_pin.cli._design_args import add_design_arguments, robot_from_args
+from rmin_pin.files import atomic_write_text
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -103,7 +104,8 @@ def run(args: argparse.Namespace) -> int:
         wmap = free.with_torque_limit(args.torque_limit)
         wmap.save(out / f"workspace_{name}.npz")
         summaries[name] = wmap.summary()
-        (out / f"workspace_{name}.json").write_text(json.dumps(summaries[name], indent=2) + "\n")
+        text = json.dumps(summaries[name], indent=2) + "\n"
+        atomic_write_text(out / f"workspace_{name}.json", text)
         plt.close(plot_inverse_condition_maps(wmap, out / f"fig4_{name}.png"))
         plt.close(plot_boundary_decomposition(wmap, out / f"fig5_{name}.png", args.torque_limit))
         plt.close(plot_workspaces([wmap], out / f"workspace_{name}.png"))
