@@ -53,6 +53,7 @@ import numpy as np
 from rmin_pin.control.trajectory import MotorReference
 from rmin_pin.core.geometry import wrap_angle
 from rmin_pin.core.robot import Robot
+from rmin_pin.core.stop import stop_geometry
 from rmin_pin.dynamics.plant import Backend, Plant, make_plant
 from rmin_pin.dynamics.structure import ACTUATED, mechanism_structure
 from rmin_pin.errors import ClosureError, SingularityError
@@ -162,6 +163,14 @@ class EncoderStateEstimator:
     Fig. 2(a)), ``q_i2 = atan2(P - O_i2) - q_i1``, and ``q_i2'`` solves the
     derivative of ``O_12 P = ... = O_22 P`` (the five-bar's Eq. 7). Five-bar: the
     encoders give the whole state, ``qg = qa``.
+
+    With a mechanical stop (Sec. 5.3, ``design.stop``) ``q_i3 = 0`` is out of reach:
+    the estimate puts each joint on its stop, ``q_i3 = s_i theta_s``, where the
+    preload holds it (:mod:`rmin_pin.core.stop`). The distal arm is then the rigid
+    chord ``l_i2 + l_i3 exp(j s_i theta_s)`` of length ``r_i``, turned by ``delta_i``
+    from link (i, 2): the same construction with these radii, then ``q_i2`` less
+    ``delta_i`` (the closed form of the statics' stopped start,
+    :func:`rmin_pin.statics.stop.stopped_legs_guess`).
     """
 
     def __init__(self, robot: Robot) -> None:
@@ -172,6 +181,15 @@ class EncoderStateEstimator:
         self._base = ((-b, 0.0), (b, 0.0))
         self._prox = (p.legs[0][0].length, p.legs[1][0].length)
         self._dist = tuple(sum(link.length for link in p.legs[i][1:]) for i in (0, 1))
+        self._chord_turn: tuple[float, float] | None = None  # delta_i, with a stop
+        stop = stop_geometry(robot)
+        if stop is not None:
+            chords = []
+            for i in (0, 1):
+                l2, l3, a = p.legs[i][1].length, p.legs[i][2].length, stop.bound(i)
+                chords.append((l2 + l3 * math.cos(a), l3 * math.sin(a)))
+            self._dist = tuple(math.hypot(cx, cz) for cx, cz in chords)
+            self._chord_turn = tuple(math.atan2(cz, cx) for cx, cz in chords)
 
     def __call__(self, qa: np.ndarray, dqa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Estimated ``(qg, qg')``; R-Min ``qg = [q11, q21, q12, q22]``.
@@ -214,6 +232,9 @@ class EncoderStateEstimator:
         det = a11 * a22 - a12 * a21
         w1 = (rhs_x * a22 - a12 * rhs_z) / det
         w2 = (a11 * rhs_z - a21 * rhs_x) / det
+        if self._chord_turn is not None:  # link (i, 2) is turned by -delta_i from the chord
+            phi1 -= self._chord_turn[0]
+            phi2 -= self._chord_turn[1]
         q12 = wrap_angle(phi1 - q11)
         q22 = wrap_angle(phi2 - q21)
         return np.array([q11, q21, q12, q22]), np.array([dq11, dq21, w1 - dq11, w2 - dq21])

@@ -12,7 +12,8 @@ order) is integrated instead, with the loop closures as Pinocchio rigid constrai
 
 (Eq. 17 on the tree, the closure drift stabilised by Baumgarte's corrector with
 ``Kd = 2 w``, ``Kp = w^2``). The preload spring (Eq. A7), which Pinocchio cannot
-model, is a joint force on ``rho``. ``lambda`` are the contact forces of the
+model, is a joint force on ``rho``; so is the mechanical stop's torque on q13, q23
+(:mod:`rmin_pin.dynamics.stop`) when the design has one. ``lambda`` are the contact forces of the
 closures (3 per closure: x, y, z; the y rows of the planar closures are identically
 zero, hence the proximal solver with ``mu > 0``, see the Pinocchio notes).
 
@@ -31,6 +32,7 @@ import pinocchio as pin
 
 from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.reduced import reduced_model
+from rmin_pin.dynamics.stop import stop_law
 
 __all__ = ["BaumgarteGains", "ConstrainedTree", "constrained_tree"]
 
@@ -118,14 +120,18 @@ class ConstrainedTree:
         else:
             self._spring = None
             self._rho = -1
+        self.stop = stop_law(robot)  #: the stop's torque law, None without a stop
 
-    def joint_force(self, q: np.ndarray, tau: np.ndarray, tree_force=None) -> np.ndarray:
-        """Tree joint forces: motors ``tau`` on q11, q21, the spring (Eq. A7), extras."""
+    def joint_force(self, q: np.ndarray, tau: np.ndarray, tree_force=None, v=None) -> np.ndarray:
+        """Tree joint forces: motors ``tau`` on q11, q21, the spring (Eq. A7), extras,
+        and the mechanical stop's torque at ``(q, v)`` (``v = None``: at rest)."""
         f = np.zeros(self.nq) if tree_force is None else np.array(tree_force, dtype=float)
         f[self.motor_index] += tau
         if self._spring is not None:
             kt, l4, l0 = self._spring
             f[self._rho] += kt * (l4 - q[self._rho] - l0)
+        if self.stop is not None:
+            self.stop.add_tree_force(f, q, np.zeros(self.nq) if v is None else v)
         return f
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, force: np.ndarray) -> np.ndarray:
@@ -147,7 +153,10 @@ class ConstrainedTree:
         return float(pin.computeKineticEnergy(self.model, self.data, q, v))
 
     def potential_energy(self, q: np.ndarray) -> float:
-        """Gravity and preload spring [J] (:meth:`Robot.potential_energy`)."""
+        """Gravity and preload spring [J] (:meth:`Robot.potential_energy`), and the
+        stop's ``U_b`` when the design has one."""
+        if self.stop is not None:
+            return self.robot.potential_energy(q) + self.stop.tree_energy(q)
         return self.robot.potential_energy(q)
 
     def tree_state(self, qg, dqg) -> tuple[np.ndarray, np.ndarray]:

@@ -40,6 +40,11 @@ Q + J_phi^T lambda`` projected on ``S`` give::
     [tau; 0] = M qg'' + c      (R-Min, tau on q11 and q21),
     tau = M qg'' + c           (five-bar).
 
+With the mechanical stop of Sec. 5.3 (``params.stop``) the bumper energy and its
+Hunt-Crossley damping give a generalised force ``Q`` on q13, q23, derived here from
+their own energy and Rayleigh function (:func:`stop_generalized_force`), and
+``c`` becomes ``c - S^T Q``.
+
 Closure branch
 --------------
 ``closure`` solves the loop in closed form. The point of each leg that is fixed by
@@ -95,6 +100,8 @@ __all__ = [
     "reduced_dynamics",
     "total_energy",
     "forward_dynamics",
+    "stop_generalized_force",
+    "stop_energy",
 ]
 
 Kind = Literal["rmin", "fivebar"]
@@ -773,6 +780,65 @@ class ReducedDynamics(NamedTuple):
     c: np.ndarray
 
 
+# ----- mechanical stop (Sec. 5.3) ----------------------------------------------
+
+
+@cache
+def _stop_functions() -> tuple[Callable, Callable]:
+    """Lambdified ``U_b(q13, q23)`` and the stop's generalised force ``Q(q, q')``.
+
+    Derived here on its own: the bumper energy ``U_b = k/2 sum max(0, delta_i)^2``
+    with ``delta_1 = theta_s - q13``, ``delta_2 = theta_s + q23`` in the Lagrangian,
+    and the Hunt-Crossley damping as the Rayleigh function
+    ``R = k chi/2 sum max(0, delta_i) q_i3'^2``; ``Q_i = -dU_b/dq_i3 - dR/dq_i3'``,
+    cut to the pushing side (a stop does not pull).
+    """
+    q13, q23, dq13, dq23 = sp.symbols("q13 q23 dq13 dq23", real=True)
+    theta, k, chi = sp.symbols("theta_s k chi", nonnegative=True)
+    pen = (sp.Max(0, theta - q13), sp.Max(0, theta + q23))
+    u_b = k / 2 * (pen[0] ** 2 + pen[1] ** 2)
+    rayleigh = k * chi / 2 * (pen[0] * dq13**2 + pen[1] * dq23**2)
+    q1 = -sp.diff(u_b, q13) - sp.diff(rayleigh, dq13)
+    q2 = -sp.diff(u_b, q23) - sp.diff(rayleigh, dq23)
+    force = sp.Matrix([sp.Max(0, q1), sp.Min(0, q2)])  # leg 1 pushes q13 up, leg 2 down
+    args = [q13, q23, dq13, dq23, theta, k, chi]
+    return (
+        sp.lambdify([q13, q23, theta, k], u_b, modules="numpy"),
+        sp.lambdify(args, force, modules="numpy"),
+    )
+
+
+def _stop_numbers(params: RobotParameters) -> tuple[float, float, float] | None:
+    stop = params.stop
+    if stop is None or model_kind(params) != "rmin":
+        return None
+    return stop.angle, stop.dynamic_stiffness, stop.damping
+
+
+def stop_generalized_force(
+    params: RobotParameters, q_full: np.ndarray, dq_full: np.ndarray
+) -> np.ndarray:
+    """Generalised force of the mechanical stop in full coordinates (zero without).
+
+    On q13, q23 only (``q_full[2], q_full[5]``) [N m]; see :func:`_stop_functions`.
+    """
+    out = np.zeros(np.shape(q_full)[0])
+    numbers = _stop_numbers(params)
+    if numbers is None:
+        return out
+    f = _stop_functions()[1](q_full[2], q_full[5], dq_full[2], dq_full[5], *numbers)
+    out[[2, 5]] = _as_array(f, (2,))
+    return out
+
+
+def stop_energy(params: RobotParameters, q_full: np.ndarray) -> float:
+    """Energy ``U_b`` of the mechanical stop's bumper [J] (zero without a stop)."""
+    numbers = _stop_numbers(params)
+    if numbers is None:
+        return 0.0
+    return float(_stop_functions()[0](q_full[2], q_full[5], *numbers[:2]))
+
+
 def _reduced(m: NumericModel, qg: np.ndarray, dqg: np.ndarray) -> tuple[np.ndarray, ...]:
     n, ng = m.n_full, m.n_g
     nc = n - ng
@@ -787,6 +853,8 @@ def _reduced(m: NumericModel, qg: np.ndarray, dqg: np.ndarray) -> tuple[np.ndarr
     sdot_dqg[_D_IDX_ARRAY[m.kind]] = -inv @ _as_array(gamma, (nc,))
     big_m = s.T @ mf @ s
     c = s.T @ (mf @ sdot_dqg + _as_array(h, (n,)) + _as_array(grad_u, (n,)))
+    if m.params.stop is not None and m.kind == "rmin":  # Sec. 5.3: S^T Q of the stop
+        c = c - s.T @ stop_generalized_force(m.params, q, dq)
     return 0.5 * (big_m + big_m.T), c, q, dq
 
 
@@ -838,11 +906,14 @@ def forward_dynamics(
 
 
 def total_energy(params: RobotParameters, qg: np.ndarray, dqg: np.ndarray) -> float:
-    """Kinetic (B6) plus gravity (A6) plus spring (A7) energy at ``(qg, qg')`` [J]."""
+    """Kinetic (B6) plus gravity (A6) plus spring (A7) energy at ``(qg, qg')`` [J],
+    plus the mechanical stop's ``U_b`` (:func:`stop_energy`) when the design has one."""
     m = numeric_model(params)
     qg_a = _vector(qg, m.n_g, "qg")
     dqg_a = _vector(dqg, m.n_g, "dqg")
     q = closure(params, qg_a)
     jac = _as_array(m._f("Jphi")(q, m.values), (m.n_full - m.n_g, m.n_full))
     dq = _velocity_map_from_jacobian(m, jac, qg_a)[0] @ dqg_a
+    if params.stop is not None and m.kind == "rmin":
+        return float(m._f("T")(q, dq, m.values) + m._f("U")(q, m.values)) + stop_energy(params, q)
     return float(m._f("T")(q, dq, m.values) + m._f("U")(q, m.values))

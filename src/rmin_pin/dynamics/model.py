@@ -6,7 +6,9 @@ the drift ``S' qg'``) and the opened tree of :class:`rmin_pin.core.robot.Robot`:
 * **tree dynamics** ``M_t q'' + h_t = Q + J^T nu`` with ``M_t`` from Pinocchio's
   ``crba`` and ``h_t + M_t S' qg'`` from one ``rnea(q, q', S' qg')`` call (Coriolis,
   centrifugal, gravity) plus the preload spring ``dUs/drho = -kt (l4 - rho - l0)``
-  (Eq. A7, which Pinocchio cannot model);
+  (Eq. A7, which Pinocchio cannot model), and the torque of the mechanical stop on
+  the rows of q13, q23 when the design has one (:mod:`rmin_pin.dynamics.stop`; the
+  projection below maps it through the closure, ``S^T Q``);
 * **projection** on the closure manifold (``S^T J^T = 0`` removes ``nu``)::
 
       M = S^T M_t S,    c = S^T (h_t + M_t S' qg'),    [tau; 0] = M qg'' + c   (19)
@@ -34,6 +36,7 @@ import pinocchio as pin
 from rmin_pin.core import lapack
 from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.loop import Closure, loop_closure
+from rmin_pin.dynamics.stop import StopLaw, stop_law
 from rmin_pin.dynamics.structure import ACTUATED
 from rmin_pin.dynamics.validation import finite_vector, format_vector
 from rmin_pin.errors import SingularityError
@@ -79,7 +82,7 @@ class ReducedTerms(NamedTuple):
     dq: np.ndarray  #: tree rates
     sdot_dqg: np.ndarray  #: drift ``S' qg'``
     mass_matrix_tree: np.ndarray  #: ``M_t``
-    bias_tree: np.ndarray  #: ``h_t + M_t S' qg'`` with the spring
+    bias_tree: np.ndarray  #: ``h_t + M_t S' qg'`` with the spring (and minus the stop torque)
     geometry: tuple  #: the fields of :class:`rmin_pin.dynamics.loop.LoopGeometry`
 
 
@@ -109,7 +112,8 @@ class ReducedDynamics:
         ``M_t`` (CRBA) of the opened tree (nq x nq).
     bias_tree : numpy.ndarray
         ``h_t + M_t S' qg'`` (nq,): the tree's inverse dynamics (RNEA: Coriolis,
-        centrifugal, gravity) at ``q'' = S' qg'``, plus the spring gradient (Eq. A7).
+        centrifugal, gravity) at ``q'' = S' qg'``, plus the spring gradient (Eq. A7),
+        minus the torque of the mechanical stop on q13, q23 (if the design has one).
     dependent_index, generalized_index : numpy.ndarray
         Tree indices of the dependent coordinates and of ``qg``.
     """
@@ -260,6 +264,8 @@ class ReducedModel:
         The preload spring (R-Min), acting on the tree coordinate ``rho_index``.
     closure_frames : tuple of (int, int)
         Pinocchio frame ids ``(frame1, frame2)`` of each closure of the sidecar.
+    stop : StopLaw or None
+        The mechanical stop's torque law (:mod:`rmin_pin.dynamics.stop`), None without.
     """
 
     def __init__(self, robot: Robot) -> None:
@@ -285,6 +291,7 @@ class ReducedModel:
             for c in robot.sidecar["closures"]
         )
         self._kinematics = self.loop.kinematics
+        self.stop: StopLaw | None = stop_law(robot)
 
     @property
     def robot(self) -> Robot:
@@ -332,6 +339,11 @@ class ReducedModel:
             kt, l4, l0 = self.spring
             k = self.rho_index
             bias[k] -= kt * (l4 - q_l[k] - l0)  # dUs/drho = -spring.tension (Eq. A7), inlined
+        if self.stop is not None:  # the stop torque on q13, q23 (generalised force Q)
+            a, b = self.stop.tree_index
+            t1, t2 = self.stop.torques(q_l[a], q_l[b], dq_l[a], dq_l[b])
+            bias[a] -= t1
+            bias[b] -= t2
         St = S.T
         StM = St @ Mt
         return StM @ S, St @ bias, S, q, dq, sdot, Mt, bias, geo

@@ -18,6 +18,9 @@ The state is augmented with the motor work ``int qa'^T tau dt`` and the friction
 ``int q'^T Q_f dt`` so that the energy balance
 ``E(t) - E(0) = W_motor(t) + W_friction(t)`` (kinetic + gravity + spring energy
 ``E``) can be checked on any trajectory (:attr:`Trajectory.energy_balance_error`).
+With a mechanical stop (:mod:`rmin_pin.dynamics.stop`) its torque is inside ``c``,
+its energy ``U_b`` joins ``E`` and the state is augmented with the energy the stop
+dissipates (Hunt-Crossley damping): ``E - E(0) = W_motor + W_friction - D_stop``.
 """
 
 from __future__ import annotations
@@ -81,6 +84,9 @@ class Trajectory:
         Work of the motors and of the passive-joint friction since t = 0 (N,) [J].
     n_evaluations : int
         Evaluations of the reduced dynamics during the integration.
+    stop_energy, stop_dissipation : numpy.ndarray or None
+        Energy ``U_b`` of the mechanical stop and the energy it has dissipated since
+        t = 0 (N,) [J]; None for a design without a stop.
     wall_time : float
         Wall-clock time of the integration and sampling [s].
     cpu_time : float
@@ -106,16 +112,23 @@ class Trajectory:
     n_evaluations: int
     wall_time: float
     cpu_time: float
+    stop_energy: np.ndarray | None = None
+    stop_dissipation: np.ndarray | None = None
 
     @property
     def total_energy(self) -> np.ndarray:
-        """Kinetic + gravity + spring energy (N,) [J]."""
+        """Kinetic + gravity + spring energy (N,) [J], plus the stop's ``U_b`` if any."""
+        if self.stop_energy is not None:
+            return self.kinetic + self.gravity + self.spring + self.stop_energy
         return self.kinetic + self.gravity + self.spring
 
     @property
     def energy_balance_error(self) -> np.ndarray:
-        """``E(t) - E(0) - W_motor(t) - W_friction(t)`` (N,) [J]: zero up to integration error."""
+        """``E(t) - E(0) - W_motor(t) - W_friction(t)`` (N,) [J]: zero up to integration
+        error (plus ``D_stop(t)``, the energy the stop dissipated, with a stop)."""
         e = self.total_energy
+        if self.stop_dissipation is not None:
+            return e - e[0] - self.motor_work - self.friction_work + self.stop_dissipation
         return e - e[0] - self.motor_work - self.friction_work
 
     @property
@@ -130,7 +143,8 @@ class Trajectory:
 
 
 class _Rhs:
-    """Right-hand side of the augmented state ``y = [qg, qg', W_motor, W_friction]``.
+    """Right-hand side of the augmented state ``y = [qg, qg', W_motor, W_friction]``
+    (and ``D_stop``, the energy dissipated by the mechanical stop, with a stop).
 
     After each call it holds what it computed there (``M``, ``q``, ``dq``, ``tau``,
     ``ddqg``), recorded at the samples by :class:`_Recorder`.
@@ -195,6 +209,8 @@ class _Rhs:
                 f"{yl[:ng]} (t = {t:.6g} s)"
             )
         out = np.array(dqg + ddqg.tolist() + [tau[0] * dqg[0] + tau[1] * dqg[1], p_fric])
+        if self.rm.stop is not None:  # y = [..., W_friction, D_stop]
+            out = np.append(out, self.rm.stop.tree_dissipation(q, dq))
         self.M, self.q, self.dq, self.tau, self.ddqg = M, q, dq, tau, ddqg
         return out
 
@@ -256,7 +272,7 @@ def simulate(
     """
     rm = reduced_model(robot)
     ng = rm.ng
-    y0 = np.zeros(2 * ng + 2)
+    y0 = np.zeros(2 * ng + 2 + (rm.stop is not None))
     for name, value, sl in (("qg0", qg0, slice(0, ng)), ("dqg0", dqg0, slice(ng, 2 * ng))):
         arr = np.asarray(value, dtype=float)
         if arr.shape != (ng,):
@@ -320,6 +336,7 @@ class _Recorder:
         else:
             spring = rm.spring.energy(q[:, rm.rho_index])
         p = rm.loop.end_effector(q)
+        stop = rm.stop
         return Trajectory(
             robot=rm.name,
             method=label,
@@ -340,6 +357,8 @@ class _Recorder:
             n_evaluations=n_eval,
             wall_time=wall,
             cpu_time=cpu,
+            stop_energy=None if stop is None else stop.energy(*q[:, stop.tree_index].T),
+            stop_dissipation=None if stop is None else Y[:, 2 * ng + 2].copy(),
         )
 
 

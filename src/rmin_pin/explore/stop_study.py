@@ -14,10 +14,11 @@ study computes
   configuration, at P and at the distal contact point (O23, mid-link (2, 2) for the
   five-bar); a joint on a rigid stop is locked in both;
 * optionally (``impacts=True``) the peak IFMD forces of Sec. 5.2 (head, leg, belly) at
-  Cp/Sp and Co/So through :func:`rmin_pin.impact.scenario.simulate_impact`. Until the
-  impact plant models the stop (a colleague's part of the issue), these columns are the
-  impacts of the design *without* its stop acting during the impact: the record marks
-  them ``"impact_plant_models_stop": false``.
+  Cp/Sp and Co/So through :func:`rmin_pin.impact.scenario.simulate_impact`, the stop
+  acting during the impact (:mod:`rmin_pin.dynamics.stop`: a rigid stop is a stiff
+  bumper of ``RIGID_STOP_STIFFNESS`` with the design's restitution, in and out of
+  contact as the impact goes); the record says so with
+  ``"impact_plant_models_stop": true``.
 """
 
 from __future__ import annotations
@@ -50,9 +51,9 @@ __all__ = [
 
 DEFAULT_ANGLES = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)  #: theta_s [deg] of the issue
 
-#: The impact plant (``rmin_pin.impact``) does not model the stop yet: the impact
-#: columns of a stopped design are its impacts with the stop not acting.
-IMPACT_PLANT_MODELS_STOP = False
+#: The impact plants (``rmin_pin.impact.plants``) model the stop (its torque on q13,
+#: q23, :mod:`rmin_pin.dynamics.stop`): the impact columns are physical.
+IMPACT_PLANT_MODELS_STOP = True
 
 
 def stop_design(

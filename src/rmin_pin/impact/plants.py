@@ -14,6 +14,10 @@ the work of the motors (both integrated for the energy balance).
   (:func:`rmin_pin.dynamics.reduced.reduced_model`); it stops with a ClosureError or a
   SingularityError where the chart fails.
 
+The mechanical stop (:mod:`rmin_pin.dynamics.stop`) acts in both: a joint force on
+q13, q23 of the tree, ``S^T Q`` in the chart (inside ``c``); its dissipation joins
+the foam's in the state's ``dissipated`` and its ``U_b`` the mechanical energy.
+
 The foam force enters both as a tree generalised force ``Q``
 (:mod:`rmin_pin.impact.contact`); on the impactor it acts along the axis.
 """
@@ -27,6 +31,7 @@ import numpy as np
 from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.constrained import BaumgarteGains, ConstrainedTree
 from rmin_pin.dynamics.reduced import closure, reduced_model
+from rmin_pin.dynamics.stop import StopLaw
 from rmin_pin.impact.contact import ContactModel
 from rmin_pin.impact.foam import ContactState
 from rmin_pin.impact.ifmd import IFMD
@@ -57,6 +62,7 @@ class _Common:
 
     robot: Robot
     npos: int
+    stop: StopLaw | None
 
     def _impactor(self, out, y, cs: ContactState, ifmd: IFMD) -> None:
         n = self.npos
@@ -84,6 +90,8 @@ class _Common:
         """Mechanical energy: robot (kinetic + gravity + spring), impactor, foam [J]."""
         q, dq = self.tree_state(y)
         E = self.kinetic_energy(y) + self.robot.potential_energy(q)
+        if self.stop is not None:
+            E += self.stop.tree_energy(q)  # the bumper's U_b (dynamics.stop)
         if contact is not None:
             n, ifmd = self.npos, contact.ifmd
             xi, dxi = y[2 * n], y[2 * n + 1]
@@ -100,6 +108,7 @@ class TreePlant(_Common):
     def __init__(self, robot: Robot, gains: BaumgarteGains | None = None) -> None:
         self.robot = robot
         self.tree = ConstrainedTree(robot, gains)
+        self.stop = self.tree.stop
         self.npos = robot.nq
         self.motor_index = self.tree.motor_index
 
@@ -117,18 +126,22 @@ class TreePlant(_Common):
         """``y'`` for motor torques ``tau`` (``cs``: the contact at ``y`` if known)."""
         n = self.npos
         q, v = y[:n], y[n : 2 * n]
-        f = self.tree.joint_force(q, tau)
+        f = self.tree.joint_force(q, tau, v=v)
         out = np.empty_like(y)
         out[:n] = v
         out[2 * n + 3] = tau @ v[self.motor_index]  # motor work
         if contact is None:
             out[n : 2 * n] = self.tree.acceleration(q, v, f)
             out[2 * n : 2 * n + 3] = 0.0
+            if self.tree.stop is not None:
+                out[2 * n + 2] = self.tree.stop.tree_dissipation(q, v)
             return out
         if cs is None:
             cs = contact(q, v, y[2 * n], y[2 * n + 1])
         out[n : 2 * n] = self.tree.acceleration(q, v, f + cs.generalized_force)
         self._impactor(out, y, cs, contact.ifmd)
+        if self.tree.stop is not None:
+            out[2 * n + 2] += self.tree.stop.tree_dissipation(q, v)
         return out
 
     def kinetic_energy(self, y) -> float:
@@ -153,6 +166,7 @@ class ReducedPlant(_Common):
     def __init__(self, robot: Robot) -> None:
         self.robot = robot
         self._rm = reduced_model(robot)
+        self.stop = self._rm.stop
         self.npos = self._rm.ng
         self.motor_index = np.array([0, 1])
 
@@ -182,11 +196,15 @@ class ReducedPlant(_Common):
         if contact is None:
             out[n : 2 * n] = np.linalg.solve(rd.M, f)
             out[2 * n : 2 * n + 3] = 0.0
+            if self._rm.stop is not None:
+                out[2 * n + 2] = self._rm.stop.tree_dissipation(rd.q, rd.dq)
             return out
         if cs is None:
             cs = contact(rd.q, rd.dq, y[2 * n], y[2 * n + 1])
         out[n : 2 * n] = np.linalg.solve(rd.M, f + rd.S.T @ cs.generalized_force)
         self._impactor(out, y, cs, contact.ifmd)
+        if self._rm.stop is not None:
+            out[2 * n + 2] += self._rm.stop.tree_dissipation(rd.q, rd.dq)
         return out
 
     def kinetic_energy(self, y) -> float:

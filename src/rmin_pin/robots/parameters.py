@@ -22,6 +22,8 @@ from functools import cached_property
 from rmin_pin.errors import ParameterError
 
 GRAVITY = 9.81  # [m/s^2], Appendix A
+RIGID_STOP_STIFFNESS = 3000.0  # [N m/rad], a rigid mechanical stop in the dynamics
+STOP_RESTITUTION_SPEED = 1.0  # [rad/s], closing rate of the stop's restitution
 
 __all__ = [
     "GRAVITY",
@@ -221,6 +223,19 @@ class MechanicalStop:
     @property
     def rigid(self) -> bool:
         return self.kind == "rigid"
+
+    @property
+    def dynamic_stiffness(self) -> float:
+        """``k`` of the stop in the dynamics [N m/rad]: the bumper's stiffness, or
+        :data:`RIGID_STOP_STIFFNESS` for a rigid stop (a stiff bumper,
+        :mod:`rmin_pin.dynamics.stop`)."""
+        return RIGID_STOP_STIFFNESS if self.rigid else float(self.stiffness)
+
+    @property
+    def damping(self) -> float:
+        """Hunt-Crossley ``chi = 3 (1 - e) / (2 w_ref)`` [s/rad] of the stop in the
+        dynamics, ``e`` the restitution at ``w_ref =`` :data:`STOP_RESTITUTION_SPEED`."""
+        return 1.5 * (1.0 - float(self.restitution)) / STOP_RESTITUTION_SPEED
 
     def validated(self, qi3_bound: float) -> MechanicalStop:
         """This stop with its fields checked (ParameterError naming ``stop.*``)."""

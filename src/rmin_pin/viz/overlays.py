@@ -24,7 +24,19 @@ from rmin_pin.viz.scene import (
     xz_points,
 )
 
-__all__ = ["OverlayPart", "ellipse_parts", "ifmd_parts", "marker_parts", "polyline_parts"]
+__all__ = [
+    "STOP_ACTIVE_COLOR",
+    "STOP_IDLE_COLOR",
+    "OverlayPart",
+    "ellipse_parts",
+    "ifmd_parts",
+    "marker_parts",
+    "polyline_parts",
+    "stop_parts",
+]
+
+STOP_ACTIVE_COLOR = 0xD62728  #: a mechanical stop in contact (red)
+STOP_IDLE_COLOR = 0x8C8C8C  #: a mechanical stop off contact (grey)
 
 
 class OverlayPart(NamedTuple):
@@ -175,3 +187,47 @@ def marker_parts(point, radius: float, color) -> tuple[OverlayPart, ...]:
             translation(p[0], 0.0, p[1]),
         ),
     )
+
+
+def stop_parts(
+    center, link_angle: float, stop_angle: float, radius: float, active: bool, child: str
+) -> tuple[OverlayPart, ...]:
+    """The mechanical stop of one leg (Sec. 5.3) as a wedge at its joint O_i3.
+
+    The wedge (``"<child>_wedge"``) spans the angles from the straight continuation
+    of link (i, 2) (``link_angle``, absolute [rad]) to the stop (``link_angle +
+    s_i theta_s`` = ``stop_angle``): the sector link (i, 3) cannot enter. A band
+    (``"<child>_edge"``) marks the stop's ray (also for theta_s = 0). Red when the
+    joint rests on the stop (``active``), grey otherwise. See
+    :meth:`rmin_pin.viz.viewer.RobotViewer.add_stops`.
+    """
+    mc = meshcat_module()
+    c = np.asarray(center, dtype=float)
+    if c.shape != (2,) or not np.all(np.isfinite(c)):
+        raise ValueError(f"center must be a finite (x, z) pair, got {center!r}")
+    for v, label in ((link_angle, "link_angle"), (stop_angle, "stop_angle")):
+        if not math.isfinite(v):
+            raise ValueError(f"{label} must be finite, got {v}")
+    if not (math.isfinite(radius) and radius > 0):
+        raise ValueError(f"radius must be positive, got {radius}")
+    material = mc.geometry.MeshBasicMaterial(
+        color=STOP_ACTIVE_COLOR if active else STOP_IDLE_COLOR, opacity=0.6
+    )
+    tip = c + radius * np.array([math.cos(stop_angle), math.sin(stop_angle)])
+    verts, faces = ribbon(np.vstack([c, tip]), 0.003, OVERLAY_DEPTH)
+    parts = [
+        OverlayPart(
+            f"{child}_edge",
+            mc.geometry.TriangularMeshGeometry(verts, faces),
+            mc.geometry.MeshBasicMaterial(color=STOP_ACTIVE_COLOR if active else STOP_IDLE_COLOR),
+        )
+    ]
+    n = max(2, int(math.ceil(abs(stop_angle - link_angle) / math.radians(3.0))))
+    if stop_angle != link_angle:
+        arc = np.linspace(link_angle, stop_angle, n + 1)
+        ring = c + radius * np.vstack([np.cos(arc), np.sin(arc)]).T
+        fan = np.array([(p[0], OVERLAY_DEPTH, p[1]) for p in np.vstack([c, ring])])
+        fan_faces = np.array([(0, 1 + j, 2 + j) for j in range(n)])
+        wedge = mc.geometry.TriangularMeshGeometry(fan, fan_faces)
+        parts.append(OverlayPart(f"{child}_wedge", wedge, material))
+    return tuple(parts)

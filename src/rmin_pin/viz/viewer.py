@@ -25,6 +25,7 @@ import pinocchio as pin
 
 from rmin_pin.core.checks import require_design
 from rmin_pin.core.robot import Robot
+from rmin_pin.core.stop import STOP_SIGNS, stop_geometry
 from rmin_pin.statics.equilibrium import Equilibrium, forward_geometrico_static
 from rmin_pin.viz.animation import animation_clip, trajectory_frames
 from rmin_pin.viz.meshcat_backends import LocalServer, OfflineWindow, start_local_server
@@ -34,11 +35,14 @@ from rmin_pin.viz.overlays import (
     ifmd_parts,
     marker_parts,
     polyline_parts,
+    stop_parts,
 )
 from rmin_pin.viz.scene import meshcat_module, meshcat_visual, setup_scene
 from rmin_pin.viz.sliders import motor_sliders
 
-__all__ = ["RobotViewer", "motor_sliders"]
+__all__ = ["STOP_ACTIVE_GAP", "RobotViewer", "motor_sliders"]
+
+STOP_ACTIVE_GAP = 1e-9  #: [rad] a joint this close to its stop (or past it) is drawn active
 
 
 class RobotViewer:
@@ -168,6 +172,8 @@ class RobotViewer:
         for name, pose in poses.items():
             robot_vis[name].set_transform(pose)
         self.q = np.array(q, dtype=float)
+        if stop_geometry(self.robot) is not None:
+            self.add_stops(self.q)
 
     def display_equilibrium(self, eq: Equilibrium) -> Equilibrium:
         """Show an equilibrium of the geometrico-static model (Eq. 4); returns it."""
@@ -361,6 +367,39 @@ class RobotViewer:
     def add_marker(self, point, name: str = "marker", radius: float = 0.01, color=0x000000) -> str:
         """Draw a small sphere at a point (x, z) of the plane [m]."""
         self._draw(name, marker_parts(point, radius, color))
+        return name
+
+    def add_stops(self, q=None, name: str = "stops", radius: float = 0.04) -> str:
+        """Draw the mechanical stops (Sec. 5.3) at O13 and O23 for tree configuration q.
+
+        A wedge at each joint O_i3 from the straight continuation of link (i, 2) to the
+        stop angle ``s_i theta_s``, red where the joint rests on (or presses into) its
+        stop, grey otherwise (:func:`rmin_pin.viz.overlays.stop_parts`). :meth:`display`
+        redraws it for a design with a stop. ``q`` defaults to the last configuration
+        shown.
+
+        Raises
+        ------
+        ValueError
+            If the robot has no stop, or no configuration is given or shown yet.
+        """
+        geometry = stop_geometry(self.robot)
+        if geometry is None:
+            raise ValueError(f"{self.robot.name} has no mechanical stop (design.stop)")
+        if q is None:
+            if self.q is None:
+                raise ValueError("no configuration shown yet: pass q")
+            q = self.q
+        q = self._check_q(q)
+        points = self.robot.points(q)
+        gaps = geometry.gaps(q[geometry.tree_index[0]], q[geometry.tree_index[1]])
+        parts: list[OverlayPart] = []
+        for i in (0, 1):
+            o2, o3 = points[f"O{i + 1}2"], points[f"O{i + 1}3"]
+            along = math.atan2(o3[1] - o2[1], o3[0] - o2[0])
+            stop = along + STOP_SIGNS[i] * geometry.angle
+            parts += stop_parts(o3, along, stop, radius, gaps[i] <= STOP_ACTIVE_GAP, f"leg{i + 1}")
+        self._draw(name, tuple(parts))
         return name
 
     def remove(self, name: str) -> None:
