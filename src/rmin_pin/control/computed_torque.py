@@ -53,7 +53,7 @@ import numpy as np
 from rmin_pin.control.trajectory import MotorReference
 from rmin_pin.core.geometry import wrap_angle
 from rmin_pin.core.robot import Robot
-from rmin_pin.core.stop import stop_geometry
+from rmin_pin.core.stop import STOP_SIGNS, stop_geometry
 from rmin_pin.dynamics.plant import Backend, Plant, make_plant
 from rmin_pin.dynamics.structure import mechanism_structure
 from rmin_pin.errors import ClosureError, SingularityError
@@ -362,6 +362,8 @@ class ComputedTorqueController:
         self.dynamics = dynamics or make_plant(robot, backend)
         self.estimator = EncoderStateEstimator(robot)
         self.structure = mechanism_structure(robot)
+        geometry = stop_geometry(robot)
+        self._stop_rows = None if geometry is None else list(geometry.tree_index)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -394,12 +396,64 @@ class ComputedTorqueController:
         return self.estimator(qa, dqa)
 
     def decoupling(self, qg: np.ndarray, dqg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(Lambda, b)`` of Eq. (21): ``tau = Lambda qa'' + b`` (five-bar: ``(M, c)``)."""
+        """``(Lambda, b)`` of Eq. (21): ``tau = Lambda qa'' + b`` (five-bar: ``(M, c)``).
+
+        With a mechanical stop ``b`` includes the stop's reaction
+        (:meth:`stop_compensation`).
+        """
         M, c = self.dynamics.reduced(qg, dqg)
         if not self.structure.has_unactuated:
             return M, c
         lam, b = _schur(M.tolist(), c.tolist(), self.robot.name, qg)
+        if self._stop_rows is not None:
+            b = self._with_stop(qg, M, b)
         return np.array(lam), np.array(b)
+
+    def stop_compensation(self, qg: np.ndarray, M: list) -> list[float]:
+        """Motor torques of the stop's static reaction at the estimated state [N m].
+
+        The dynamics' stop acts only past the stop (:mod:`rmin_pin.dynamics.stop`),
+        but the encoder estimate puts a stopped joint exactly on it, where that
+        torque is zero: Eq. (21) would then miss the reaction ``Q`` (on the rows of
+        q13, q23) that holds the arm. At rest Eq. (19) with that reaction reads
+        ``[tau; 0] + S_s^T Q = g`` (``S_s``: the rows of q13, q23 of ``S``, ``g = c(qg, 0)``),
+        so ``Q = S_su^-T g_u`` from its bottom rows (the statics' multipliers,
+        ``Q_i = s_i mu_i``), a component pulling the joint off its stop
+        (``s_i Q_i < 0``) being dropped. Eliminating ``qu''`` as in Eq. (21) with
+        ``Q`` added gives ``tau = Lambda qa'' + b + (M12 M22^-1 S_su^T - S_sa^T) Q``;
+        this returns the last term. At a stopped equilibrium ``tau`` is then
+        ``T^T g``, the statics' motor torques.
+
+        Parameters
+        ----------
+        qg : numpy.ndarray
+            Estimated state ``[q11, q21, q12, q22]`` [rad].
+        M : list of list of float
+            Reduced mass matrix at ``qg`` (Eq. 19).
+        """
+        g = self.dynamics.reduced(qg, np.zeros_like(qg))[1].tolist()
+        Ss = self.dynamics.velocity_map(qg)[self._stop_rows].tolist()
+        (a11, a12, u11, u12), (a21, a22, u21, u22) = Ss  # S_sa | S_su
+        det = u11 * u22 - u12 * u21
+        # S_su^T Q = g_u
+        q1 = (u22 * g[2] - u21 * g[3]) / det
+        q2 = (-u12 * g[2] + u11 * g[3]) / det
+        q1 = q1 if STOP_SIGNS[0] * q1 > 0.0 else 0.0
+        q2 = q2 if STOP_SIGNS[1] * q2 > 0.0 else 0.0
+        # w = S_su^T Q, then M12 M22^-1 w - S_sa^T Q
+        w1, w2 = u11 * q1 + u21 * q2, u12 * q1 + u22 * q2
+        d11, d12, d21, d22 = M[2][2], M[2][3], M[3][2], M[3][3]
+        dd = d11 * d22 - d12 * d21
+        y1, y2 = (d22 * w1 - d12 * w2) / dd, (-d21 * w1 + d11 * w2) / dd
+        return [
+            M[0][2] * y1 + M[0][3] * y2 - (a11 * q1 + a21 * q2),
+            M[1][2] * y1 + M[1][3] * y2 - (a12 * q1 + a22 * q2),
+        ]
+
+    def _with_stop(self, qg: np.ndarray, M: np.ndarray, b: list) -> list[float]:
+        """``b`` of Eq. (21) plus :meth:`stop_compensation` (``M`` at ``qg``)."""
+        s0, s1 = self.stop_compensation(qg, M.tolist())
+        return [b[0] + s0, b[1] + s1]
 
     def static_torque(self, qg: np.ndarray) -> np.ndarray:
         """Gravity (and spring) compensation ``b(qg, 0)`` [N m]."""
@@ -410,6 +464,8 @@ class ComputedTorqueController:
         M, c = self.dynamics.reduced(qg, dqg)
         if self.structure.has_unactuated:
             lam, b = _schur(M.tolist(), c.tolist(), self.robot.name, qg)
+            if self._stop_rows is not None:
+                b = self._with_stop(qg, M, b)
         else:
             lam, b = M.tolist(), c.tolist()
         (l11, l12), (l21, l22) = lam
