@@ -364,3 +364,10 @@ def test_cli_impact_writes_force_profile_and_json(tmp_path):
     assert out["contact_point"] == "P" and out["peak_force_N"] > 0
     assert out["contact_point_speed_m_s"] == pytest.approx(1.0, rel=0.02)
     assert (tmp_path / "impact.png").stat().st_size > 10_000
+    series = np.load(tmp_path / "impact.npz")
+    table = np.loadtxt(tmp_path / "impact_timeseries.csv", delimiter=",", skiprows=1)
+    header = (tmp_path / "impact_timeseries.csv").read_text().splitlines()[0].split(",")
+    speed = table[:, header.index("contact_point_speed_m_s")]
+    np.testing.assert_array_equal(speed, series["contact_point_speed_m_s"])
+    np.testing.assert_array_equal(table[:, header.index("t_s")], series["t_s"])
+    assert series["sensor_filtered_N"].max() == out["peak_force_N"]

@@ -5,15 +5,20 @@ work starts, and a lock so that two runs never write into one folder.
 from __future__ import annotations
 
 import contextlib
+import io
+import json
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
+
+import numpy as np
 
 from rmin_pin.errors import RMinError
 
 __all__ = ["OutputError", "atomic_write_text", "atomic_write_bytes", "output_directory",
-           "directory_lock", "LOCK_NAME"]
+           "directory_lock", "LOCK_NAME", "save_record", "load_record", "save_series",
+           "load_series", "series_columns", "save_csv", "series_frame"]
 
 LOCK_NAME = ".rmin-pin.lock"
 
@@ -46,6 +51,100 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """:func:`atomic_write_bytes` for text (UTF-8)."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def save_series(path: str | Path, series: Mapping[str, np.ndarray | None]) -> Path:
+    """Write the arrays ``series`` (None entries left out) to the ``.npz`` file ``path``,
+    atomically (:func:`atomic_write_bytes`)."""
+    buf = io.BytesIO()
+    np.savez(buf, **{k: np.asarray(v) for k, v in series.items() if v is not None})
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def load_series(path: str | Path) -> dict[str, np.ndarray]:
+    """The arrays of a ``.npz`` file written by :func:`save_series` (no pickles)."""
+    with np.load(path, allow_pickle=False) as data:
+        return {k: data[k] for k in data.files}
+
+
+def save_record(
+    path: str | Path, scalars: Mapping, series: Mapping[str, np.ndarray | None]
+) -> tuple[Path, Path]:
+    """Write a result as ``<stem>.json`` (``scalars``, JSON) and ``<stem>.npz`` (``series``).
+
+    ``path`` may end in ``.json``, ``.npz`` or nothing; both files go beside each
+    other, each written atomically. Returns ``(json_path, npz_path)``.
+    """
+    path = Path(path)
+    stem = path.with_suffix("") if path.suffix in (".json", ".npz") else path
+    js = atomic_write_text(stem.with_name(stem.name + ".json"), json.dumps(scalars, indent=1))
+    return js, save_series(stem.with_name(stem.name + ".npz"), series)
+
+
+def load_record(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
+    """``(scalars, series)`` of a record written by :func:`save_record` (same ``path``)."""
+    path = Path(path)
+    stem = path.with_suffix("") if path.suffix in (".json", ".npz") else path
+    scalars = json.loads(stem.with_name(stem.name + ".json").read_text(encoding="utf-8"))
+    return scalars, load_series(stem.with_name(stem.name + ".npz"))
+
+
+def series_columns(
+    series: Mapping[str, np.ndarray | None], names: Mapping[str, tuple[str, ...]] | None = None
+) -> dict[str, np.ndarray]:
+    """Flat columns of equal-length series: a 1-D array is one column, an (N, k) array
+    ``k`` columns named ``names[key]`` (default ``key_0 ... key_{k-1}``); None entries
+    are left out.
+
+    Raises
+    ------
+    ValueError
+        If the series do not all have the same length.
+    """
+    names = names or {}
+    out: dict[str, np.ndarray] = {}
+    for key, value in series.items():
+        if value is None:
+            continue
+        a = np.asarray(value)
+        if a.ndim == 1:
+            out[key] = a
+            continue
+        a = a.reshape(a.shape[0], -1)
+        cols = names.get(key) or tuple(f"{key}_{j}" for j in range(a.shape[1]))
+        if len(cols) != a.shape[1]:
+            raise ValueError(f"{key}: {a.shape[1]} columns, {len(cols)} names")
+        out.update({c: a[:, j] for j, c in enumerate(cols)})
+    lengths = {k: v.shape[0] for k, v in out.items()}
+    if len(set(lengths.values())) > 1:
+        raise ValueError(f"series of different lengths: {lengths}")
+    return out
+
+
+def save_csv(path: str | Path, columns: Mapping[str, np.ndarray]) -> Path:
+    """Write flat columns (:func:`series_columns`) as CSV with a header, full precision
+    (``repr`` of each float), atomically."""
+    keys = list(columns)
+    if any("," in k for k in keys):
+        raise ValueError(f"a column name holds a comma: {keys}")
+    rows = zip(*(np.asarray(columns[k]).tolist() for k in keys), strict=True)
+    lines = [",".join(keys)] + [",".join(repr(x) for x in row) for row in rows]
+    return atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def series_frame(columns: Mapping[str, np.ndarray]):
+    """A :class:`pandas.DataFrame` of flat columns (:func:`series_columns`).
+
+    Raises
+    ------
+    ImportError
+        If pandas is not installed (it is optional).
+    """
+    try:
+        import pandas as pd
+    except ImportError as exc:  # pragma: no cover - pandas is installed in the tests
+        raise ImportError("to_frame() needs pandas (pip install pandas)") from exc
+    return pd.DataFrame(dict(columns))
 
 
 def output_directory(path: str | Path, option: str = "--out") -> Path:

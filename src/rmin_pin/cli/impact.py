@@ -1,4 +1,4 @@
-"""``rmin-pin impact``: one impact on the IFMD (Sec. 5.2): force profile PNG + JSON."""
+"""``rmin-pin impact``: one impact on the IFMD (Sec. 5.2): force profile PNG, JSON, time series."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
-from rmin_pin.files import atomic_write_text
+from rmin_pin.files import atomic_write_text, save_series
 from rmin_pin.impact.ifmd import BODY_PARTS
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 
@@ -18,7 +18,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "impact",
         help="simulate one impact on the IFMD (Table 4 configuration, Table 3 body part)",
         description="Simulate one impact scenario of Sec. 5.2.2 and write impact.json "
-        "(peak_force_N, contact point and speed, ...) and impact.png (force profile).",
+        "(peak_force_N, contact point and speed, ...), impact.png (force profile), "
+        "impact.npz (the time series) and impact_timeseries.csv (force, contact-point "
+        "speed and qg against time).",
     )
     add_design_arguments(p)
     p.add_argument("--config", choices=tuple(IMPACT_CONFIGURATIONS), default="Co")
@@ -77,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
     result = simulate_impact(scenario)
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out / "impact.json", json.dumps(result.summary(), indent=1))
+    save_series(args.out / "impact.npz", result.series())
+    result.save_csv(args.out / "impact_timeseries.csv")
     plt.close(plot_force_profile(result, args.out / "impact.png"))
     s = result.summary(profile=False)
     print(

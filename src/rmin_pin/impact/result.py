@@ -4,10 +4,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from rmin_pin.core.coordinates import (
+    FIVEBAR_GENERALIZED_COORDINATES,
+    RMIN_GENERALIZED_COORDINATES,
+)
+from rmin_pin.files import save_csv, save_record, series_columns, series_frame
 from rmin_pin.impact.foam import Face
 
 if TYPE_CHECKING:  # the scenario module imports this one
@@ -67,6 +73,9 @@ class ImpactResult:
         Spring force ``kh xi`` read by the sensor [N] (unfiltered).
     contact_force : numpy.ndarray
         Foam force on the impactor along the axis [N].
+    contact_point_speed : numpy.ndarray
+        ``|vi(t)|``, speed of the intended contact point at each time of ``t`` [m/s]
+        (Sec. 5.3.3; ``contact_speed`` is its value at the first contact).
     t_filtered, sensor_filtered : numpy.ndarray
         The sensor signal at 7 kHz after the 1 kHz Butterworth filter.
     peak_force : float
@@ -132,6 +141,7 @@ class ImpactResult:
     t: np.ndarray
     sensor_force: np.ndarray
     contact_force: np.ndarray
+    contact_point_speed: np.ndarray
     t_filtered: np.ndarray
     sensor_filtered: np.ndarray
     peak_force: float
@@ -186,6 +196,53 @@ class ImpactResult:
     def real_time_factor(self) -> float:
         """Wall time per simulated second."""
         return self.wall_time / self.simulated_time
+
+    def to_dict(self) -> dict:
+        """The scalars (and small vectors) of the run, JSON-friendly: :meth:`summary`
+        without the force profile (the time series are in :meth:`series`)."""
+        return self.summary(profile=False)
+
+    def series(self) -> dict[str, np.ndarray]:
+        """The logged time series (``t`` relative to the first contact).
+
+        ``t_s`` with ``sensor_force_N``, ``contact_force_N``, ``contact_point_speed_m_s``
+        and ``qg`` (one row per time of ``t_s``); ``t_filtered_s`` with
+        ``sensor_filtered_N`` (the 7 kHz filtered sensor signal of Sec. 5.2).
+        """
+        return {
+            "t_s": self.t,
+            "sensor_force_N": self.sensor_force,
+            "contact_force_N": self.contact_force,
+            "contact_point_speed_m_s": self.contact_point_speed,
+            "qg": self.qg,
+            "t_filtered_s": self.t_filtered,
+            "sensor_filtered_N": self.sensor_filtered,
+        }
+
+    def _columns(self) -> dict[str, np.ndarray]:
+        """The series on the grid ``t_s`` as flat columns (``qg`` one column per joint)."""
+        series = self.series()
+        del series["t_filtered_s"], series["sensor_filtered_N"]
+        names = {len(c): c for c in (RMIN_GENERALIZED_COORDINATES, FIVEBAR_GENERALIZED_COORDINATES)}
+        qg_names = tuple(f"{c}_rad" for c in names[self.qg.shape[1]])
+        return series_columns(series, {"qg": qg_names})
+
+    def save(self, path: str | Path) -> tuple[Path, Path]:
+        """Write ``<stem>.json`` (:meth:`to_dict`) and ``<stem>.npz`` (:meth:`series`),
+        each atomically; read them back with :func:`rmin_pin.files.load_record` (an
+        ImpactResult itself is not rebuilt: its scenario and placement are not data).
+
+        Returns ``(json_path, npz_path)``.
+        """
+        return save_record(path, self.to_dict(), self.series())
+
+    def save_csv(self, path: str | Path) -> Path:
+        """Write the series on the grid ``t_s`` (force, contact-point speed, ``qg``) as CSV."""
+        return save_csv(path, self._columns())
+
+    def to_frame(self):
+        """The series on the grid ``t_s`` as a :class:`pandas.DataFrame` (needs pandas)."""
+        return series_frame(self._columns())
 
     def summary(self, profile: bool = True) -> dict:
         """JSON-friendly summary (the CLI's output; the campaign's files)."""

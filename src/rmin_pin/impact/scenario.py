@@ -497,6 +497,7 @@ def _result(setup, approach, s, ifmd: IFMD, face, pl, contact, log, t_end, energ
     names = setup.robot.coordinate_names
     g_idx = [names.index(c) for c in generalized_coordinate_names(setup.robot)]
     qg = qs[:, g_idx]
+    vi = np.array([np.linalg.norm(plant.point_velocity(pl.target, y)[1]) for y in ys])
     snap_k = int(np.argmin(np.abs(ts - (t1 + 0.1))))
     stride = max(1, ts.size // 200)
     # the contact of each fine step is in the log; off the foam (depth 0) it adds nothing
@@ -514,6 +515,7 @@ def _result(setup, approach, s, ifmd: IFMD, face, pl, contact, log, t_end, energ
         t=ts - t1,
         sensor_force=sensor,
         contact_force=contact_f,
+        contact_point_speed=vi,
         t_filtered=tf,
         sensor_filtered=ff,
         peak_force=float(ff.max()),

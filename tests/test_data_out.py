@@ -1,0 +1,71 @@
+"""Results saved to files (issue 17, "Data out"): round trips and cross-checks."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import rmin_pin
+from rmin_pin.dynamics import lagrange
+from rmin_pin.files import load_record, load_series, save_csv, save_record, series_columns
+from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+
+
+def test_record_round_trip_and_csv_at_full_precision(tmp_path):
+    rng = np.random.default_rng(17)
+    series = {"t": np.linspace(0.0, 1.0, 7), "x": rng.normal(size=(7, 3)), "none": None}
+    scalars = {"a": 1.5, "b": [1, 2], "c": None}
+    js, npz = save_record(tmp_path / "run.json", scalars, series)
+    assert (js.name, npz.name) == ("run.json", "run.npz")
+    back_scalars, back = load_record(tmp_path / "run")
+    assert back_scalars == scalars and set(back) == {"t", "x"}
+    for k in back:
+        np.testing.assert_array_equal(back[k], series[k])
+    cols = series_columns(series, {"x": ("u", "v", "w")})
+    assert list(cols) == ["t", "u", "v", "w"]
+    save_csv(tmp_path / "run.csv", cols)
+    table = np.loadtxt(tmp_path / "run.csv", delimiter=",", skiprows=1)
+    np.testing.assert_array_equal(table[:, 0], series["t"])
+    np.testing.assert_array_equal(table[:, 1:], series["x"])
+    assert not list(tmp_path.glob(".*.tmp"))
+    with pytest.raises(ValueError, match="different lengths"):
+        series_columns({"t": np.zeros(3), "x": np.zeros(4)})
+
+
+@pytest.fixture(scope="module")
+def fivebar_sp():
+    return simulate_impact(ImpactScenario("fivebar", "Sp", "head", 1.0))
+
+
+def test_contact_point_speed_series_against_finite_differences(fivebar_sp):
+    """|vi(t)| (Pinocchio point Jacobian on the plant state) against central differences
+    of P placed by the Lagrange closure of the logged qg."""
+    res = fivebar_sp
+    robot = rmin_pin.load("fivebar")
+    p = np.array([robot.point("P", lagrange.closure(robot.params, qg)) for qg in res.qg])
+    v = np.linalg.norm(np.gradient(p, res.t, axis=0), axis=1)
+    np.testing.assert_allclose(res.contact_point_speed[1:-1], v[1:-1], rtol=2e-2)
+    k = int(np.argmin(np.abs(res.t)))
+    assert res.contact_point_speed[k] == pytest.approx(res.contact_speed, rel=1e-3)
+
+
+def test_impact_result_save_load_and_frame(fivebar_sp, tmp_path):
+    pd = pytest.importorskip("pandas")
+    res = fivebar_sp
+    js, npz = res.save(tmp_path / "impact")
+    scalars, series = load_record(js)
+    assert scalars == json.loads(json.dumps(res.to_dict()))
+    assert scalars["peak_force_N"] == res.peak_force and "profile" not in scalars
+    for key, value in res.series().items():
+        np.testing.assert_array_equal(series[key], value)
+    assert series["sensor_filtered_N"].max() == res.peak_force
+    frame = res.to_frame()
+    assert list(frame.columns) == ["t_s", "sensor_force_N", "contact_force_N",
+                                   "contact_point_speed_m_s", "q11_rad", "q21_rad"]
+    res.save_csv(tmp_path / "impact.csv")
+    back = pd.read_csv(tmp_path / "impact.csv")
+    np.testing.assert_array_equal(back.to_numpy(), frame.to_numpy())
+    np.testing.assert_array_equal(back[["q11_rad", "q21_rad"]].to_numpy(), res.qg)
+    assert set(load_series(npz)) == set(res.series())
