@@ -69,3 +69,47 @@ def test_impact_result_save_load_and_frame(fivebar_sp, tmp_path):
     np.testing.assert_array_equal(back.to_numpy(), frame.to_numpy())
     np.testing.assert_array_equal(back[["q11_rad", "q21_rad"]].to_numpy(), res.qg)
     assert set(load_series(npz)) == set(res.series())
+
+
+def test_trajectory_round_trip(rmin, tmp_path):
+    from rmin_pin.dynamics import reduced as dyn
+    from rmin_pin.dynamics.simulate import Trajectory, simulate
+
+    qe = dyn.free_equilibrium(rmin)
+    tr = simulate(rmin, qe + 0.02, np.zeros(4), 0.02, dt=1e-3)
+    tr.save(tmp_path / "traj")
+    back = Trajectory.load(tmp_path / "traj.npz")
+    assert back.to_dict() == tr.to_dict()
+    for key, value in tr.series().items():
+        if value is None:
+            assert getattr(back, key) is None
+        else:
+            np.testing.assert_array_equal(getattr(back, key), value)
+    np.testing.assert_array_equal(back.energy_balance_error, tr.energy_balance_error)
+    frame = tr.to_frame()
+    assert frame.shape[0] == tr.t.size
+    np.testing.assert_array_equal(frame[["qg_0", "qg_1", "qg_2", "qg_3"]].to_numpy(), tr.qg)
+
+
+def test_tracking_result_round_trip(fivebar, tmp_path):
+    from rmin_pin.control.tracking import TrackingResult, track
+    from rmin_pin.control.trajectory import motor_reference, reference_move
+
+    ref = motor_reference(fivebar, reference_move(), dt=2e-3)
+    res = track(fivebar, ref, t_before=0.0, t_after=0.0)
+    res.save(tmp_path / "track")
+    back = TrackingResult.load(tmp_path / "track")
+    assert back.passive is None and back.to_dict() == res.to_dict()
+    for key, value in res.series().items():
+        if value is not None:
+            np.testing.assert_array_equal(getattr(back, key), value)
+    assert back.summary() == res.summary()
+    assert res.to_frame().shape == (res.t.size, 1 + 2 * 8)
+
+
+def test_equilibrium_save(rmin, tmp_path):
+    eq = rmin_pin.forward_geometrico_static(rmin, [-1.9, -0.6])
+    eq.save(tmp_path / "eq.json")
+    back = json.loads((tmp_path / "eq.json").read_text())
+    assert back == eq.to_dict() == eq.as_dict()
+    np.testing.assert_array_equal(back["qd"], eq.qd)

@@ -24,7 +24,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from pathlib import Path
 
 import numpy as np
 
@@ -36,6 +37,7 @@ from rmin_pin.dynamics.integrators import rk4_steps
 from rmin_pin.dynamics.plant import Backend, Plant, make_plant
 from rmin_pin.dynamics.structure import ACTUATED, mechanism_structure
 from rmin_pin.errors import NumericalError
+from rmin_pin.files import load_record, save_record, series_columns, series_frame
 
 __all__ = ["TrackingResult", "initial_state", "track"]
 
@@ -99,6 +101,36 @@ class TrackingResult:
     torque_limit: float
     impact_time: float | None = None
     extra: dict = field(default_factory=dict, repr=False)
+
+    _SCALARS = ("robot", "backend", "move_duration", "rate", "substeps", "torque_limit",
+                "impact_time")  # fmt: skip
+
+    def to_dict(self) -> dict:
+        """The settings of the run, JSON-friendly (the arrays are in :meth:`series`;
+        ``extra`` is not saved)."""
+        return {k: getattr(self, k) for k in self._SCALARS}
+
+    def series(self) -> dict[str, np.ndarray | None]:
+        """The sampled arrays, one row per controller tick (None: five-bar passives)."""
+        skip = (*self._SCALARS, "extra")
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
+
+    def save(self, path: str | Path) -> tuple[Path, Path]:
+        """Write ``<stem>.json`` (:meth:`to_dict`) and ``<stem>.npz`` (:meth:`series`)."""
+        return save_record(path, self.to_dict(), self.series())
+
+    @classmethod
+    def load(cls, path: str | Path) -> TrackingResult:
+        """The run written by :meth:`save` at ``path`` (without ``extra``)."""
+        scalars, series = load_record(path)
+        series.setdefault("passive", None)
+        series.setdefault("passive_ref", None)
+        return cls(**scalars, **series)
+
+    def to_frame(self):
+        """The arrays as a :class:`pandas.DataFrame` (2-D arrays one column per
+        coordinate, ``qg_0, qg_1, ...``; needs pandas)."""
+        return series_frame(series_columns(self.series()))
 
     @property
     def motor_error(self) -> np.ndarray:

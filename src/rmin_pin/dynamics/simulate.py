@@ -28,7 +28,8 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -41,6 +42,7 @@ from rmin_pin.dynamics.integrators import rk4_grid
 from rmin_pin.dynamics.model import ReducedModel, reduced_model
 from rmin_pin.dynamics.validation import NUMERIC_FAILURES, overflow, positive
 from rmin_pin.errors import ClosureError, ConvergenceError, SingularityError
+from rmin_pin.files import load_record, save_record, series_columns, series_frame
 
 __all__ = ["PassiveFriction", "State", "Trajectory", "simulate"]
 
@@ -114,6 +116,31 @@ class Trajectory:
     cpu_time: float
     stop_energy: np.ndarray | None = None
     stop_dissipation: np.ndarray | None = None
+
+    _SCALARS = ("robot", "method", "n_evaluations", "wall_time", "cpu_time")
+
+    def to_dict(self) -> dict:
+        """The scalars of the run, JSON-friendly (the arrays are in :meth:`series`)."""
+        return {k: getattr(self, k) for k in self._SCALARS}
+
+    def series(self) -> dict[str, np.ndarray | None]:
+        """The sampled arrays, one row per time of ``t`` (None: no stop)."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in self._SCALARS}
+
+    def save(self, path: str | Path) -> tuple[Path, Path]:
+        """Write ``<stem>.json`` (:meth:`to_dict`) and ``<stem>.npz`` (:meth:`series`)."""
+        return save_record(path, self.to_dict(), self.series())
+
+    @classmethod
+    def load(cls, path: str | Path) -> Trajectory:
+        """The trajectory written by :meth:`save` at ``path``."""
+        scalars, series = load_record(path)
+        return cls(**scalars, **series)
+
+    def to_frame(self):
+        """The arrays as a :class:`pandas.DataFrame` (2-D arrays one column per
+        coordinate, ``qg_0, qg_1, ...``; needs pandas)."""
+        return series_frame(series_columns(self.series()))
 
     @property
     def total_energy(self) -> np.ndarray:

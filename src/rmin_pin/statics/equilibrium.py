@@ -19,8 +19,10 @@ functions and those of stability and Newton's method are importable from here to
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -35,6 +37,7 @@ from rmin_pin.core.working_mode import (
     working_mode_violations,
 )
 from rmin_pin.errors import ConvergenceError, NoEquilibriumError
+from rmin_pin.files import atomic_write_text
 from rmin_pin.statics.newton import MAX_ITER, TOL, NewtonSolution, newton_kkt, solve_kkt
 from rmin_pin.statics.solver import NewtonBlocks, StaticsSolver, statics_solver
 from rmin_pin.statics.stability import is_stable, kernel_basis, reduced_hessian_eigenvalues
@@ -167,6 +170,14 @@ class Equilibrium:
             "iterations": self.iterations,
             "residual": self.residual,
         } | self._stop_dict()
+
+    def to_dict(self) -> dict:
+        """:meth:`as_dict` (the name every result type shares)."""
+        return self.as_dict()
+
+    def save(self, path: str | Path) -> Path:
+        """Write :meth:`to_dict` as JSON to ``path``, atomically."""
+        return atomic_write_text(path, json.dumps(self.to_dict(), indent=1))
 
     def _stop_dict(self) -> dict:
         """The stop's entries of :meth:`as_dict` (none for a design without a stop)."""
