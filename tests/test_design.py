@@ -233,3 +233,14 @@ def test_a_result_of_another_design_is_refused_naming_both():
 def test_non_real_inputs_are_refused(bad):
     with pytest.raises(ValueError, match="real numbers"):
         rmin_pin.forward_geometrico_static(rmin_pin.load("rmin"), bad)
+
+
+def test_impact_scenarios_and_results_carry_the_design_hash():
+    from rmin_pin.impact.scenario import ImpactScenario
+
+    stiff = rmin_pin.design_of("rmin", {"spring.stiffness": 150.0})
+    for robot in (stiff, rmin_pin.load(stiff)):
+        assert ImpactScenario(robot, "Co", "head", 1.0).design_hash == stiff.design_hash
+    assert ImpactScenario("rmin", "Co", "head", 1.0).design_hash == (
+        robot_parameters("rmin").design_hash
+    )

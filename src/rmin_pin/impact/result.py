@@ -251,6 +251,7 @@ class ImpactResult:
         out = {
             "scenario": s.as_dict(),
             "robot": s.robot_name,
+            "design_hash": s.design_hash,
             "config": s.configuration().name,
             "body": s.body,
             "speed_setpoint_m_s": s.speed,

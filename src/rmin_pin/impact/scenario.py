@@ -58,7 +58,7 @@ from rmin_pin.impact.result import ImpactResult, SecondaryContact
 from rmin_pin.robots.configurations import ImpactConfiguration, contact_point, distal_arm_normal
 from rmin_pin.robots.configurations import impact_configuration as _impact_configuration
 from rmin_pin.robots.parameters import RobotParameters
-from rmin_pin.robots.registry import ROBOT_NAMES, robot_parameters
+from rmin_pin.robots.registry import ROBOT_NAMES, design_of, robot_parameters
 from rmin_pin.statics.equilibrium import inverse_geometrico_static
 
 __all__ = [
@@ -180,6 +180,13 @@ class ImpactScenario:
         if isinstance(self.robot, str):
             return self.robot
         return self.robot.params.name if isinstance(self.robot, Robot) else self.robot.name
+
+    @property
+    def design_hash(self) -> str:
+        """Hash of the scenario's design (:attr:`rmin_pin.Design.design_hash`)."""
+        if isinstance(self.robot, Robot):
+            return self.robot.design_hash
+        return design_of(self.robot).design_hash
 
     def portable(self) -> ImpactScenario:
         """The same scenario with the robot as a design (it pickles; a Robot does not)."""
