@@ -15,8 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from rmin_pin.statics.equilibrium import fivebar_like_guess
-from rmin_pin.statics.kkt import kkt_system
-from rmin_pin.statics.solver import statics_solver
+from rmin_pin.statics.solver import kkt_system, statics_solver
 
 
 def _split(robot, fixed):

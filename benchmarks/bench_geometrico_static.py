@@ -30,7 +30,8 @@ from scipy.optimize import fsolve, least_squares
 
 import rmin_pin
 from rmin_pin import forward_geometrico_static, inverse_geometrico_static
-from rmin_pin.statics.kkt import GeneralKKT, kkt_system
+from rmin_pin.statics.kkt import GeneralKKT
+from rmin_pin.statics.solver import kkt_system
 
 TOL = 1e-10  # solver tolerances of the baselines: every method must reach 1e-10 m on p
 

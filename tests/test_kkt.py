@@ -19,8 +19,8 @@ import rmin_pin
 from rmin_pin import forward_geometrico_static
 from rmin_pin.core.robot import PointForce
 from rmin_pin.statics.equilibrium import kkt_state, predict, reduced_hessian_eigenvalues
-from rmin_pin.statics.kkt import GeneralKKT, PlanarKKT, kkt_system, planar_chain_axes
-from rmin_pin.statics.solver import statics_solver
+from rmin_pin.statics.kkt import GeneralKKT, PlanarKKT, planar_chain_axes
+from rmin_pin.statics.solver import kkt_system, statics_solver
 
 from .conftest import QA_REF
 

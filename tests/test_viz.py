@@ -22,7 +22,8 @@ import yourdfpy
 import rmin_pin
 from rmin_pin import inverse_geometrico_static
 from rmin_pin.cli import main as cli_main
-from rmin_pin.viz.viewer import RobotViewer, motor_sliders
+from rmin_pin.viz.sliders import motor_sliders
+from rmin_pin.viz.viewer import RobotViewer
 
 
 @pytest.fixture(scope="module")
@@ -268,7 +269,8 @@ def test_import_viz_imports_meshcat_only_for_a_viewer():
         "    return sorted(top & {'meshcat', 'matplotlib'})\n"
         "import rmin_pin.viz\n"
         "from rmin_pin.viz import RobotViewer, motor_sliders\n"
-        "from rmin_pin.viz.viewer import RobotViewer as V, motor_sliders as s\n"
+        "from rmin_pin.viz.viewer import RobotViewer as V\n"
+        "from rmin_pin.viz.sliders import motor_sliders as s\n"
         "assert V is RobotViewer and s is motor_sliders\n"
         "print(heavy())\n"
         "RobotViewer(__import__('rmin_pin').load('fivebar'), server=False)\n"

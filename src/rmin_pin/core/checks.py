@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from rmin_pin.errors import DesignMismatchError
 
-if TYPE_CHECKING:
-    from rmin_pin.core.robot import Robot
+
+class Robot(Protocol):
+    """What :func:`require_design` reads of a robot (:class:`rmin_pin.core.robot.Robot`)."""
+
+    name: str
+    design_hash: str
 
 __all__ = ["check_vector", "require_design"]
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -15,9 +14,7 @@ from rmin_pin.core.coordinates import (
 )
 from rmin_pin.files import save_csv, save_record, series_columns, series_frame
 from rmin_pin.impact.foam import Face
-
-if TYPE_CHECKING:  # the scenario module imports this one
-    from rmin_pin.impact.scenario import ImpactPlacement, ImpactScenario
+from rmin_pin.impact.setting import ImpactPlacement, ImpactScenario
 
 __all__ = ["ImpactResult", "SecondaryContact"]
 

@@ -61,7 +61,6 @@ from rmin_pin.statics.kkt import (
     GeneralKKT,
     PlanarKKT,
     flat_indices,
-    kkt_system,
     planar_chain_axes,
     planar_kkt,
 )
@@ -70,6 +69,7 @@ from rmin_pin.statics.solver import (
     NewtonBlocks,
     PaperBlocks,
     StaticsSolver,
+    kkt_system,
     newton_blocks,
     statics_solver,
 )

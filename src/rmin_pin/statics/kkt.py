@@ -36,7 +36,6 @@ __all__ = [
     "GeneralKKT",
     "PlanarKKT",
     "flat_indices",
-    "kkt_system",
     "pencil_eigenvalues",
     "planar_chain_axes",
     "planar_kkt",
@@ -343,17 +342,3 @@ def planar_kkt(robot: Robot) -> PlanarKKT | None:
         return None
     axes = planar_chain_axes(robot)
     return None if axes is None else PlanarKKT(robot, axes)
-
-
-def kkt_system(robot: Robot, forces: tuple[PointForce, ...] = ()) -> PlanarKKT | GeneralKKT:
-    """The KKT assembler of ``robot`` under constant external ``forces``.
-
-    Without external forces, for the planar chains of the paper, the robot's
-    :class:`PlanarKKT`, owned by its statics solver
-    (:func:`rmin_pin.statics.solver.statics_solver`): like Pinocchio's ``Data`` it is a
-    workspace, created once per robot and overwritten by each evaluation. Otherwise a
-    new :class:`GeneralKKT`.
-    """
-    from rmin_pin.statics.solver import statics_solver  # the solver imports this module
-
-    return statics_solver(robot).kkt(robot, forces)

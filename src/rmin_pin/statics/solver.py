@@ -26,7 +26,8 @@ from rmin_pin.core.working_mode import LegGeometry, WorkingModeBounds, working_m
 from rmin_pin.statics.kkt import GeneralKKT, PlanarKKT, flat_indices, planar_kkt
 from rmin_pin.statics.structure import Structure, structure_of
 
-__all__ = ["NewtonBlocks", "PaperBlocks", "StaticsSolver", "newton_blocks", "statics_solver"]
+__all__ = [
+    "kkt_system","NewtonBlocks", "PaperBlocks", "StaticsSolver", "newton_blocks", "statics_solver"]
 
 
 class NewtonBlocks(NamedTuple):
@@ -221,3 +222,15 @@ def statics_solver(robot: Robot) -> StaticsSolver:
     )
     _SOLVERS[robot] = solver
     return solver
+
+
+def kkt_system(robot: Robot, forces: tuple[PointForce, ...] = ()) -> PlanarKKT | GeneralKKT:
+    """The KKT assembler of ``robot`` under constant external ``forces``.
+
+    Without external forces, for the planar chains of the paper, the robot's
+    :class:`PlanarKKT`, owned by its statics solver
+    (:func:`statics_solver`): like Pinocchio's ``Data`` it is a
+    workspace, created once per robot and overwritten by each evaluation. Otherwise a
+    new :class:`GeneralKKT`.
+    """
+    return statics_solver(robot).kkt(robot, forces)

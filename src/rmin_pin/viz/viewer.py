@@ -38,9 +38,8 @@ from rmin_pin.viz.overlays import (
     stop_parts,
 )
 from rmin_pin.viz.scene import meshcat_module, meshcat_visual, setup_scene
-from rmin_pin.viz.sliders import motor_sliders
 
-__all__ = ["STOP_ACTIVE_GAP", "RobotViewer", "motor_sliders"]
+__all__ = ["STOP_ACTIVE_GAP", "RobotViewer"]
 
 STOP_ACTIVE_GAP = 1e-9  #: [rad] a joint this close to its stop (or past it) is drawn active
 
