@@ -19,7 +19,7 @@ import rmin_pin
 from rmin_pin import forward_geometrico_static, reduced_dynamics
 from rmin_pin.dynamics import lagrange as lg
 from rmin_pin.dynamics import reduced as dyn
-from rmin_pin.dynamics.structure import STRUCTURES, mechanism_structure
+from rmin_pin.dynamics.structure import mechanism_structure
 from rmin_pin.errors import ClosureError, SingularityError
 
 QG_RMIN = np.array([-2.2532, -0.8884, 1.55, -1.55])
@@ -28,7 +28,7 @@ N_STATES = 50
 
 
 def _nominal(robot) -> np.ndarray:
-    return QG_RMIN if robot.underactuated else QA_FIVEBAR
+    return QG_RMIN if robot.layout.has_unactuated else QA_FIVEBAR
 
 
 def random_states(robot, n: int = N_STATES, seed: int = 1):
@@ -69,7 +69,7 @@ def _constraint_vectors(robot):
 def _spring_torque(robot, q) -> np.ndarray:
     """Generalised force of the preload spring (Eq. A7) in tree coordinates, by hand."""
     out = np.zeros(robot.nq)
-    if robot.underactuated:
+    if robot.layout.has_unactuated:
         s = robot.params.preload
         k = robot.coordinate_names.index("rho")
         out[k] = s.spring.kt * (s.rod.length - q[k] - s.spring.free_length)
@@ -301,14 +301,14 @@ def test_tree_force_matches_constraint_dynamics(robot, states):
 @pytest.mark.parametrize("qa", [[-2.2532, -0.8884], [-2.0, -1.1], [-2.4, -0.7]])
 def test_equilibrium_has_zero_acceleration(robot, qa):
     eq = forward_geometrico_static(robot, qa)
-    qg = np.array([eq.qa[0], eq.qa[1], eq.qd[0], eq.qd[2]]) if robot.underactuated else eq.qa
+    qg = np.array([eq.qa[0], eq.qa[1], eq.qd[0], eq.qd[2]]) if robot.layout.unactuated else eq.qa
     rd = reduced_dynamics(robot, qg, np.zeros(qg.size))
     np.testing.assert_allclose(rd.q, eq.q, atol=1e-10)
     ddqg = rd.forward_dynamics(eq.motor_torques)
     assert np.abs(ddqg).max() <= 1e-8
     # Eq. (17) multipliers at rest are minus those of the statics Lagrangian (Eq. 3)
     nu = rd.multipliers(ddqg, eq.motor_torques)
-    lam = eq.lam if robot.underactuated else eq.lam[:2]
+    lam = eq.lam if robot.layout.has_unactuated else eq.lam[:2]
     np.testing.assert_allclose(nu, -lam, atol=1e-7)
 
 
@@ -316,7 +316,7 @@ def test_free_equilibrium_is_a_zero_torque_equilibrium_of_the_statics(robot):
     qg = dyn.free_equilibrium(robot)
     eq = forward_geometrico_static(robot, qg[:2])
     np.testing.assert_allclose(eq.motor_torques, 0.0, atol=1e-8)
-    if robot.underactuated:
+    if robot.layout.has_unactuated:
         np.testing.assert_allclose(eq.qd[[0, 2]], qg[2:], atol=1e-8)
     assert eq.stable and not eq.violations
 
@@ -325,7 +325,7 @@ def test_free_equilibrium_is_a_zero_torque_equilibrium_of_the_statics(robot):
 
 
 def test_no_closure_raises_closure_error_naming_qg(robot):
-    qg = np.array([-math.pi, 0.0, 0.0, 0.0] if robot.underactuated else [-math.pi, 0.0])
+    qg = np.array([-math.pi, 0.0, 0.0, 0.0] if robot.layout.has_unactuated else [-math.pi, 0.0])
     for call in (lambda: dyn.closure(robot, qg), lambda: reduced_dynamics(robot, qg, 0 * qg)):
         with pytest.raises(ClosureError, match=r"qg = \[-3\.14159, 0"):
             call()
@@ -368,7 +368,7 @@ def test_structure_maps_statics_coordinates_to_qg(robot):
     same configuration (Pinocchio tree)."""
     structure = mechanism_structure(robot)
     assert structure.tree == tuple(robot.coordinate_names)
-    assert structure is STRUCTURES[structure.kind]
+    assert structure is robot.layout  # one structure object serves every layer
     eq = forward_geometrico_static(robot, [-2.2, -0.9])
     qg = structure.generalized_from_statics(eq.qa, eq.qd)
     assert qg.size == structure.n_generalized == len(dyn.generalized_coordinate_names(robot))

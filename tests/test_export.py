@@ -145,7 +145,7 @@ def test_mjcf_mass_matrix_is_pinocchio_crba(mujoco, case):
     rng = np.random.default_rng(17)
     worst = 0.0
     for q in [eq.q.copy(), *rng.uniform(-np.pi, np.pi, (5, robot.nq))]:
-        if robot.underactuated:
+        if robot.layout.has_unactuated:
             q[-1] = abs(q[-1]) % 0.8  # rho inside the rod
         d.qpos[order] = q
         mujoco.mj_forward(m, d)
@@ -187,7 +187,7 @@ def test_mjcf_simulation_settles_at_the_equilibrium(mujoco, case):
     motors = _motor_dofs(m)
     m.dof_damping[:] = 0.05  # [N m s/rad]
     m.dof_damping[motors] = 0.0
-    if robot.underactuated:
+    if robot.layout.has_unactuated:
         m.dof_damping[m.jnt_dofadr[m.joint("rho").id]] = 5.0  # [N s/m]
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)

@@ -121,7 +121,7 @@ def test_layout_permutations_match_the_coordinate_names(robot):
     np.testing.assert_array_equal(robot.tree_configuration(x)[:m], x[layout.x_of_tree][:m])
     assert [robot.coordinate_names[i] for i in layout.tree_of_qa] == ["q11", "q21"]
     assert [robot.coordinate_names[i] for i in layout.tree_of_qd] == list(names[2 : 2 + robot.nd])
-    assert layout.has_preload_bar == robot.underactuated
+    assert layout.polar_output == robot.layout.has_unactuated == bool(layout.springs)
     with pytest.raises(ValueError):
         layout.x_of_tree[0] = 1  # the record is frozen, so are its arrays
 

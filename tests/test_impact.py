@@ -236,7 +236,7 @@ def test_capsule_end_points_and_jacobians_match_pinocchio():
         eq = inverse_geometrico_static(robot, [0.05, -0.46])
         a, b, ja, jb = LinkGeometry(robot).points(eq.q)
         pts = ["O11", "O12", "O13", "T1", "O21", "O22", "O23", "T2"]
-        if not robot.underactuated:
+        if not robot.layout.has_unactuated:
             pts = ["O11", "O12", "T1", "O21", "O22", "T2"]
         per = len(pts) // 2
         k = 0

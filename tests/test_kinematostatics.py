@@ -94,7 +94,7 @@ def test_eq8_holds_for_velocities_of_the_gsm(robot):
 def test_matrices_have_the_paper_shapes_and_z_spans_the_kernel(robot):
     eq = forward_geometrico_static(robot, QA_REF)
     ks = kinemato_static(robot, eq)
-    m = 6 if robot.underactuated else 4
+    m = 6 if robot.layout.has_unactuated else 4
     assert ks.A.shape == (m, 2) and ks.P.shape == (m, 2) and ks.D.shape == (m, robot.nd)
     assert ks.G_PD.shape == ks.G_AD.shape == (m, m)
     Jr = eq.constraint_jacobian[:, 2:]

@@ -43,7 +43,7 @@ def python_evaluate(self, variables: np.ndarray, payload: float = 0.0) -> float:
     c1, s1 = cos(angle1), sin(angle1)
     c2, s2 = cos(angle2), sin(angle2)
     q = self._q
-    if self.has_preload_bar:
+    if self.polar_output:
         rho = sqrt(px * px + pz * pz)
         q[:] = values[:m] + [atan2(pz, px), rho]
     else:
@@ -80,7 +80,7 @@ def python_evaluate(self, variables: np.ndarray, payload: float = 0.0) -> float:
             (a2 * (lam2x * Z2[a] - lam2z * X2[a])).__add__, d[kk + a * k : kk + a * k + k]
         )
     grad = tau[:m]
-    if self.has_preload_bar:
+    if self.polar_output:
         kt, l4, lf = self._spring
         h44, h4r, hr4, hrr = d[2 * kk :]
         # spring (A7) on rho, then the polar map (q4, rho) -> (x, z): the arithmetic

@@ -11,8 +11,8 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from sympy.simplify.fu import TR8
 
+from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics import lagrange as lg
-from rmin_pin.dynamics.structure import STRUCTURES
 from rmin_pin.errors import ClosureError
 from rmin_pin.robots.parameters import GRAVITY
 from rmin_pin.robots.registry import robot_parameters
@@ -27,9 +27,9 @@ def robot(request):
     return robot_parameters(request.param)
 
 
-def _generalized_index(kind: str) -> list[int]:
-    """Positions of qg in the tree coordinates, from the Pinocchio side's structure table."""
-    structure = STRUCTURES[kind]
+def _generalized_index(params) -> list[int]:
+    """Positions of qg in the tree coordinates, from the Pinocchio side's structure object."""
+    structure = Robot(params).layout
     return [structure.tree.index(name) for name in structure.generalized]
 
 
@@ -210,7 +210,7 @@ def test_closure_satisfies_constraints(robot):
     for qg, _ in random_states(robot, 20, seed=3):
         q = lg.closure(robot, qg)
         assert np.max(np.abs(lg.constraints(robot, q))) < 1e-12
-        np.testing.assert_array_equal(q[_generalized_index(lg.model_kind(robot))], qg)
+        np.testing.assert_array_equal(q[_generalized_index(robot)], qg)
 
 
 def test_closure_error_names_qg(robot):
@@ -221,7 +221,6 @@ def test_closure_error_names_qg(robot):
 
 
 def test_velocity_map(robot):
-    kind = lg.model_kind(robot)
     for qg, dqg in random_states(robot, 5, seed=4):
         q = lg.closure(robot, qg)
         s = lg.velocity_map(robot, qg)
@@ -241,7 +240,7 @@ def test_velocity_map(robot):
             @ dqg
         )
         np.testing.assert_allclose(sdot, fd_dot, atol=1e-6)
-        assert np.all(sdot[_generalized_index(kind)] == 0)
+        assert np.all(sdot[_generalized_index(robot)] == 0)
 
 
 # --------------------------------------------------------------------- dynamics

@@ -15,7 +15,7 @@ from rmin_pin.robots.parameters import GRAVITY
 
 def random_tree_q(robot, rng):
     q = rng.uniform(-math.pi, math.pi, robot.nq)
-    if robot.underactuated:
+    if robot.layout.has_unactuated:
         q[-1] = rng.uniform(0.2, 0.8)  # rho > 0
     return q
 
@@ -33,7 +33,7 @@ def appendix_a_energy(robot, q) -> float:
             cum += a
             U += g * link.mass * (z + link.com * math.sin(cum))  # (A1)-(A3)
             z += link.length * math.sin(cum)
-    if robot.underactuated:
+    if robot.layout.has_unactuated:
         bar = par.preload
         q4, rho = q[names.index("q4")], q[names.index("rho")]
         z = rho * math.sin(q4)
@@ -113,7 +113,7 @@ def test_lagrangian_terms_are_exact_derivatives(robot, loaded):
     n = robot.n
     x = np.concatenate([[-2.2, -0.9], rng.uniform(-1.5, 1.5, robot.nd), [0.02, -0.45]])
     lam = rng.normal(scale=10.0, size=4)
-    point = "O23" if robot.underactuated else "link_22@0.2"
+    point = "O23" if robot.layout.has_unactuated else "link_22@0.2"
     forces = (PointForce(point, np.array([2.0, -3.0])), PointForce("P", np.array([1.0, 0.5])))
     forces = forces if loaded else ()
     t = robot.lagrangian_terms(x, lam, payload=0.3, forces=forces)

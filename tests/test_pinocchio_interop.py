@@ -32,7 +32,7 @@ def test_plain_constraint_dynamics_gives_the_reduced_models_accelerations(name):
     assert isinstance(robot.constraint_models, pin.StdVec_RigidConstraintModel)
     assert isinstance(robot.constraint_datas, pin.StdVec_RigidConstraintData)
     assert len(robot.constraint_models) == len(robot.constraint_datas) == (
-        2 if robot.underactuated else 1)
+        2 if robot.layout.has_unactuated else 1)
     data = robot.model.createData()
     pin.initConstraintDynamics(robot.model, data, robot.constraint_models,
                                robot.constraint_datas)
@@ -77,7 +77,7 @@ def test_spring_force_is_minus_the_derivative_of_the_spring_energy(name):
         dq[k] = h
         fd[k] = -(robot.spring_energy(eq.q + dq) - robot.spring_energy(eq.q - dq)) / (2 * h)
     np.testing.assert_allclose(f, fd, atol=1e-7)
-    assert (np.abs(f).max() > 1.0) == robot.underactuated
+    assert (np.abs(f).max() > 1.0) == robot.layout.has_unactuated
 
 
 def test_the_documented_recipe_runs_and_holds_the_equilibrium():

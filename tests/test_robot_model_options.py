@@ -32,7 +32,7 @@ def rmin():
 
 def _equilibrium_state(robot, p=(0.02, -0.45)):
     eq = inverse_geometrico_static(robot, np.array(p))
-    qg = np.array([eq.qa[0], eq.qa[1], eq.qd[0], eq.qd[2]]) if robot.underactuated else eq.qa
+    qg = np.array([eq.qa[0], eq.qa[1], eq.qd[0], eq.qd[2]]) if robot.layout.unactuated else eq.qa
     return qg, eq.motor_torques
 
 

@@ -73,7 +73,7 @@ def test_trajectory_samples_are_consistent(robot, free_adaptive):
 
 def test_equilibrium_torques_hold_the_robot(robot):
     eq = forward_geometrico_static(robot, [-2.2532, -0.8884])
-    qg = np.array([*eq.qa, eq.qd[0], eq.qd[2]]) if robot.underactuated else eq.qa
+    qg = np.array([*eq.qa, eq.qd[0], eq.qd[2]]) if robot.layout.has_unactuated else eq.qa
     tr = simulate(robot, qg, np.zeros(qg.size), 0.2, torque=eq.motor_torques, dt=1e-3)
     assert np.abs(tr.qg - qg).max() <= 1e-8
     np.testing.assert_allclose(tr.tau, np.tile(eq.motor_torques, (tr.t.size, 1)))
@@ -124,7 +124,7 @@ def test_friction_matches_constraint_dynamics(robot, rest):
         q, dq = tr.q[i], tr.dq[i]
         tau = np.zeros(robot.nq)
         tau[idx] = -(0.1 * dq[idx] + 0.2 * np.tanh(dq[idx] / 0.1))
-        if robot.underactuated:
+        if robot.layout.has_unactuated:
             s = robot.params.preload
             k = robot.coordinate_names.index("rho")
             tau[k] += s.spring.kt * (s.rod.length - q[k] - s.spring.free_length)

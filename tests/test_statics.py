@@ -36,7 +36,7 @@ def energy_by_hand(robot, x):
             cum = cum + a
             U = U + g * link.mass * (z + link.com * np.sin(cum))
             z = z + link.length * np.sin(cum)
-    if robot.underactuated:
+    if robot.layout.has_unactuated:
         bar = par.preload
         rho = np.sqrt(p[0] ** 2 + p[1] ** 2)
         U = U + g * bar.rod.mass * p[1] * (1 - bar.rod.com / rho)

@@ -63,7 +63,7 @@ def test_kernel_basis_spans_constraint_kernel(robots, equilibria, name):
     s = softness(r, equilibria[name, "So"])
     n = r.n
     Z, Jt = s.kernel, s.constraint_jacobian
-    assert Z.shape == (n, n - 4) == ((8, 4) if r.underactuated else (6, 2))
+    assert Z.shape == (n, n - 4) == ((8, 4) if r.layout.has_unactuated else (6, 2))
     np.testing.assert_allclose(Z.T @ Z, np.eye(n - 4), atol=1e-12)
     np.testing.assert_allclose(Jt @ Z, 0.0, atol=1e-12)
     # Z and the constraint gradients together span R^n: Z is the whole kernel
@@ -185,9 +185,9 @@ def test_proportional_gain_places_the_poles_of_eq_25():
 def test_controller_stiffness_from_the_lagrange_model(robots, equilibria, name):
     # Kp from the independent sympy model (no Pinocchio): M of Eq. (19), Schur complement
     r, eq = robots[name], equilibria[name, "Co"]
-    qg = np.array([eq.qa[0], eq.qa[1], eq.qd[0], eq.qd[2]]) if r.underactuated else eq.qa
+    qg = np.array([eq.qa[0], eq.qa[1], eq.qd[0], eq.qd[2]]) if r.layout.has_unactuated else eq.qa
     M = lagrange.reduced_dynamics(r.params, qg, np.zeros_like(qg)).M
-    if r.underactuated:
+    if r.layout.has_unactuated:
         Mr = M[:2, :2] - M[:2, 2:] @ np.linalg.solve(M[2:, 2:], M[2:, :2])
     else:
         Mr = M
@@ -200,7 +200,7 @@ def test_controller_stiffness_from_the_lagrange_model(robots, equilibria, name):
 def test_velocity_map_matches_lagrange_model(robots, equilibria):
     for name in ("rmin", "fivebar"):
         r, eq = robots[name], equilibria[name, "So"]
-        qg = np.array([eq.qa[0], eq.qa[1], eq.qd[0], eq.qd[2]]) if r.underactuated else eq.qa
+        qg = np.array([eq.qa[0], eq.qa[1], eq.qd[0], eq.qd[2]]) if r.layout.unactuated else eq.qa
         np.testing.assert_allclose(
             velocity_map(r, eq.q), lagrange.velocity_map(r.params, qg), atol=1e-10
         )
@@ -230,7 +230,7 @@ def test_effective_mass_matches_impulse_dynamics(robots, equilibria, name, confi
     r, eq = robots[name], equilibria[name, config]
     cfg = IMPACT_CONFIGURATIONS[config]
     point = contact_point(r, cfg)
-    motor_modes = ("free", "locked") if r.underactuated else ("free",)
+    motor_modes = ("free", "locked") if r.layout.has_unactuated else ("free",)
     for motors in motor_modes:
         for theta in (cfg.theta_c, cfg.theta_c + 1.0):
             n = np.array([math.cos(theta), math.sin(theta)])

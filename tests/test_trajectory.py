@@ -161,7 +161,7 @@ def test_interpolation_between_samples_matches_the_inverse_model(robot, referenc
 def test_reference_line_stays_in_the_torque_limited_workspace(robot, reference):
     """The chosen height: stable equilibria and static torques within the motor limit."""
     assert np.max(np.abs(reference.static_torques)) < robot.params.motor_torque_limit
-    if robot.underactuated:
+    if robot.layout.has_unactuated:
         assert np.all(np.abs(reference.qd[:, [1, 3]]) < math.pi / 2)  # inequality (14)
 
 

@@ -141,7 +141,7 @@ def test_load_files_equals_load(name):
     a = rmin_pin.load_files(URDF_DIR / f"{stem}.urdf")
     b = rmin_pin.load(name)
     q = np.linspace(-1.0, 1.0, a.nq)
-    if a.underactuated:
+    if a.layout.has_unactuated:
         q[-1] = 0.45
     for point in ("O12", "P", "T2"):
         np.testing.assert_allclose(a.point(point, q), b.point(point, q), atol=1e-15)
@@ -185,7 +185,7 @@ def test_yourdfpy_forward_kinematics_equals_pinocchio(name):
 
     for _ in range(5):
         q = rng.uniform(-2.0, 2.0, robot.nq)
-        if robot.underactuated:
+        if robot.layout.has_unactuated:
             q[-1] = rng.uniform(0.1, 0.8)
         urdf.update_cfg({n: q[i] for i, n in enumerate(robot.coordinate_names)})
         expected = {"A": at("base")}
@@ -194,7 +194,7 @@ def test_yourdfpy_forward_kinematics_equals_pinocchio(name):
                 expected[f"O{i}{j}"] = at(f"link_{i}{j}")
                 expected[f"S{i}{j}"] = at(f"link_{i}{j}", params.legs[i - 1][j - 1].com)
             expected[f"T{i}"] = at(f"leg{i}_tip")
-        if robot.underactuated:
+        if robot.layout.has_unactuated:
             expected["P"] = at("P")
             expected["S4"] = at("rod", -params.preload.rod.com)
             expected["S5"] = at("sleeve", params.preload.sleeve.com)

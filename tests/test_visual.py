@@ -28,7 +28,7 @@ def test_models_match_the_design(name):
     urdf = yourdfpy.URDF.load(io.StringIO(robot.urdf), load_meshes=False, build_scene_graph=False)
     n_urdf = sum(len(link.visuals) for link in urdf.robot.links)
     assert visual.ngeoms == n_urdf + 2 * k  # the URDF's visuals and a sphere per leg joint
-    assert collision.ngeoms == 2 * k + (1 if robot.underactuated else 0)
+    assert collision.ngeoms == 2 * k + (1 if robot.layout.has_unactuated else 0)
     eq = inverse_geometrico_static(robot, [0.04, -0.46])
     data = robot.model.createData()
     vdata, cdata = visual.createData(), collision.createData()
@@ -60,7 +60,7 @@ def test_models_match_the_design(name):
                 ends = [e[[0, 2]] for e in ends]
                 got = sorted(ends, key=lambda e: np.linalg.norm(e - chain[j - 1]))
                 np.testing.assert_allclose(got, [chain[j - 1], chain[j]], atol=1e-12)
-    if robot.underactuated:
+    if robot.layout.has_unactuated:
         g = collision.getGeometryId("rod_capsule")
         rod = design.preload.rod
         assert collision.geometryObjects[g].geometry.radius == rod.radius

@@ -70,7 +70,7 @@ def link_ends(robot, q) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         chain = [pt[f"O{i}{j}"] for j in range(1, k + 1)] + [pt[f"T{i}"]]
         for j in range(1, k + 1):
             ends[f"link_{i}{j}_0"] = (chain[j - 1], chain[j])
-    if robot.underactuated:
+    if robot.layout.has_unactuated:
         e = pt["P"] / np.linalg.norm(pt["P"])
         bar = robot.params.preload
         ends["rod_0"] = (pt["P"], pt["P"] - bar.rod.length * e)

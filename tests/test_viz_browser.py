@@ -69,7 +69,7 @@ def segments_by_class(robot, q) -> dict[str, list[tuple[np.ndarray, np.ndarray]]
         if k == 3:
             seg["distal_2"].append((chain[2], chain[3]))
         seg["tip"].append((pt[f"T{i}"], pt[f"T{i}"]))
-    if robot.underactuated:
+    if robot.layout.has_unactuated:
         e = pt["P"] / np.linalg.norm(pt["P"])
         seg["preload"].append((pt["P"], pt["P"] - robot.params.preload.rod.length * e))
     return seg

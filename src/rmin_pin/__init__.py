@@ -1,4 +1,4 @@
-"""rmin_pin: the R-Min underactuated safe parallel robot and its five-bar, on Pinocchio.
+"""rmin_pin: the R-Min safe parallel robot with passive joints and its five-bar, on Pinocchio.
 
 Layers (each imports only the ones before it):
 

@@ -103,7 +103,7 @@ def _points_for(robot, points: list[str]) -> tuple[str, ...]:
     names = set(robot.point_names())
     out = []
     for pt in points:
-        if pt not in names and pt in ("O13", "O23") and not robot.params.is_underactuated:
+        if pt not in names and pt in ("O13", "O23"):
             pt = f"link_{pt[1]}2@0.2"
         out.append(pt)
     return tuple(out)

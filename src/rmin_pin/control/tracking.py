@@ -1,6 +1,6 @@
 """Closed-loop simulation of trajectory tracking (Sec. 4.3, Fig. 8).
 
-The plant is the true underactuated dynamics ``[tau; 0] = M qg'' + c`` (Eq. 19) of
+The plant is the true dynamics with passive joints ``[tau; 0] = M qg'' + c`` (Eq. 19) of
 R-Min (``qg = [q11, q21, q12, q22]``) or the five-bar (``qg = qa``); the controller
 (:mod:`rmin_pin.control.computed_torque`) only sees the motor encoders. The loop is
 integrated with a fixed-step scheme that respects the controller's sampling: at each controller tick
@@ -151,7 +151,7 @@ class TrackingResult:
     def to_frame(self):
         """The arrays as a :class:`pandas.DataFrame`, one column per coordinate named
         after it (``t``, ``qg.q11``, ``tau.q21``, ``p_ref.x``...; needs pandas)."""
-        return series_frame(series_columns(self.series(), column_names(self.qg.shape[1])))
+        return series_frame(series_columns(self.series(), column_names(self.design)))
 
     def __repr__(self) -> str:
         n = self.t.size

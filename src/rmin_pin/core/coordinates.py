@@ -40,20 +40,18 @@ def paper_coordinate_names(robot: Robot) -> tuple[str, ...]:
 
 
 def generalized_coordinate_names(robot: Robot) -> tuple[str, ...]:
-    """Names of ``qg``: ``(q11, q21, q12, q22)`` (R-Min) or ``(q11, q21)`` (five-bar)."""
-    return RMIN_GENERALIZED_COORDINATES if robot.underactuated else FIVEBAR_GENERALIZED_COORDINATES
+    """Names of ``qg`` (``robot.layout.generalized``): ``(q11, q21, q12, q22)`` (R-Min)
+    or ``(q11, q21)`` (five-bar)."""
+    return robot.layout.generalized
 
 
 def generalized_coordinates(robot: Robot, qa, qd) -> np.ndarray:
     """qg of Eqs. (17)-(19) from motor angles ``qa`` and passive angles ``qd`` [rad].
 
     ``[q11, q21, q12, q22]`` for R-Min (``qd = [q12, q13, q22, q23]``), a copy of
-    ``qa`` for the five-bar.
+    ``qa`` for the five-bar (``robot.layout.generalized``).
     """
-    if robot.underactuated:
-        k = robot.n_per_leg
-        return np.array([qa[0], qa[1], qd[0], qd[k - 1]], dtype=float)
-    return np.array(qa, dtype=float)
+    return robot.layout.generalized_from_statics(qa, qd)
 
 
 def tree_of_paper_jacobian(robot: Robot, x: np.ndarray) -> np.ndarray:

@@ -39,7 +39,7 @@ from rmin_pin.core.urdf_import import check_model
 from rmin_pin.core.visual import build_collision_model, build_visual_model
 from rmin_pin.errors import ModelError
 from rmin_pin.robots.parameters import GRAVITY, RobotParameters
-from rmin_pin.robots.urdf import closure_sidecar, urdf_string
+from rmin_pin.robots.urdf import bar_points, closure_sidecar, dynamics_seeds, urdf_string
 
 __all__ = ["Robot", "LagrangianTerms", "PointForce"]
 
@@ -139,7 +139,8 @@ class Robot:
                 f"{list(self.coordinate_names)}"
             )
         self.nq = self.model.nq
-        self.underactuated = params.is_underactuated
+        #: the structure: index maps paper <-> tree coordinates, coordinate sets, springs
+        self.layout = TreeLayout.from_model(self.model, sidecar, dynamics_seeds(params))
         self.n_per_leg = params.n_links_per_leg
         self.nd = 2 * (self.n_per_leg - 1)
         self.n = 2 + self.nd + 2  #: number of paper coordinates
@@ -163,7 +164,8 @@ class Robot:
         self._tip_offset = [
             self.model.frames[self._fid[f"leg{i}_tip"]].placement.translation.copy() for i in (1, 2)
         ]
-        self._points = self._build_points()
+        end_effector = sidecar.get("end_effector", "leg1_tip")
+        self._points = self._build_points(end_effector, bar_points(params))
         self._tip_offset_t = [tuple(o.tolist()) for o in self._tip_offset]
         self._support = {}
         for jid in range(self.model.njoints):
@@ -185,25 +187,18 @@ class Robot:
             [self._x_of_tree_legs[np.argsort(self._tree_legs)], [self.n - 2, self.n - 1]]
         )
         self._t_of_x = np.argsort(self._x_of_t)
-        if params.preload is not None:
-            sp = params.preload
-            self._spring_constants = (sp.spring.kt, sp.rod.length, sp.spring.free_length)
+        layout = self.layout
+        #: the springs along prismatic joints, and on revolute joints, of the structure
+        self._linear_springs = layout.linear_springs
+        self._torsion_springs = layout.torsion_springs
         self._zero_force = pin.Force.Zero()
         self._fext = pin.StdVec_Force()
         for _ in range(self.model.njoints):
             self._fext.append(pin.Force.Zero())
-        if self.underactuated:
-            self._bar_joints: tuple[int, ...] = (self._jid["q4"], self._jid["rho"])
-            self._bar_index = (self._jid["q4"] - 1, self._jid["rho"] - 1)
-            self._q4_rho = np.array(self._bar_index)
-        else:
-            self._bar_joints = ()
         #: the closures as Pinocchio's own vectors (``pin.constraintDynamics`` takes them)
         self.constraint_models = closure_constraint_models(
             self.model, sidecar["closures"], self._fid)
         self.constraint_datas = constraint_datas(self.constraint_models)
-        #: index maps paper <-> tree coordinates and where the closures act (public record)
-        self.layout = TreeLayout.from_model(self.model)
 
     # ---------------------------------------------------------------- geometry
     @functools.cached_property
@@ -219,8 +214,12 @@ class Robot:
         return build_collision_model(self.model, self.params)
 
     # ------------------------------------------------------------------ points
-    def _build_points(self) -> dict[str, tuple[int, np.ndarray]]:
-        """Named points as (joint id, offset in the joint frame)."""
+    def _build_points(
+        self, end_effector: str, extra: dict[str, tuple[str, tuple[float, float, float]]]
+    ) -> dict[str, tuple[int, np.ndarray]]:
+        """Named points as (joint id, offset in the joint frame): the joints ``O_ij``,
+        centres of mass ``S_ij`` and tips ``T_i`` of the legs, P at the end-effector
+        frame and the generator's ``extra`` points (joint name, offset)."""
         pts: dict[str, tuple[int, np.ndarray]] = {"A": (0, np.zeros(3))}
         k = self.n_per_leg
         for i in (1, 2):
@@ -230,14 +229,12 @@ class Robot:
                 pts[f"O{i}{j}"] = (jid, np.zeros(3))
                 pts[f"S{i}{j}"] = (jid, np.array([link.com, 0.0, 0.0]))
             pts[f"T{i}"] = (self._tip_joint[i - 1], self._tip_offset[i - 1])
-        if self.underactuated:
-            bar = self.params.preload
-            assert bar is not None  # underactuated: the design has its preload bar
-            pts["P"] = (self._jid["rho"], np.zeros(3))
-            pts["S4"] = (self._jid["rho"], np.array([-bar.rod.com, 0.0, 0.0]))
-            pts["S5"] = (self._jid["q4"], np.array([bar.sleeve.com, 0.0, 0.0]))
-        else:
-            pts["P"] = pts["T1"]
+        if not self.model.existFrame(end_effector):
+            raise ModelError(f"end-effector frame {end_effector!r} not in the URDF")
+        frame = self.model.frames[self.model.getFrameId(end_effector)]
+        pts["P"] = (int(frame.parentJoint), frame.placement.translation.copy())
+        for name, (joint, offset) in extra.items():
+            pts[name] = (self._jid[joint], np.array(offset, dtype=float))
         return pts
 
     def point_names(self) -> list[str]:
@@ -280,7 +277,7 @@ class Robot:
         q = np.empty(self.nq)
         q[layout.tree_of_qa] = x[0:2]
         q[layout.tree_of_qd] = x[2 : 2 + self.nd]
-        if layout.has_preload_bar:
+        if layout.polar_output:
             q[list(layout.bar_index)] = polar_coordinates(x[-2], x[-1])
         return q
 
@@ -367,23 +364,22 @@ class Robot:
         return proximal_settings(mu, max_iter)
 
     def spring_force(self, q: np.ndarray) -> np.ndarray:
-        """Tree joint force of the preload spring, ``kt (l4 - rho - l0)`` on rho (Eq. A7),
-        which a ``pin.Model`` lacks (zero for the five-bar) (nq,) [N]."""
+        """Tree joint force of the springs, which a ``pin.Model`` lacks: the preload
+        spring's ``kt (l4 - rho - l0)`` on rho (Eq. A7), a torsion spring's
+        ``-k (q - rest)`` on its joint (zero without springs) (nq,) [N or N m]."""
         f = np.zeros(self.nq)
-        if self.underactuated:
-            kt, l4, l0 = self._spring_constants
-            f[self._bar_index[1]] = kt * (l4 - q[self._bar_index[1]] - l0)
+        for s in self.layout.springs:
+            f[s.tree_index] += s.tension(q[s.tree_index])
         return f
 
     # ------------------------------------------------------------- energy
     def spring_energy(self, q: np.ndarray) -> float:
-        """Preload spring energy Us = 1/2 kt (l4 - rho - l0)^2 (Eq. A7) [J]."""
-        if not self.underactuated:
-            return 0.0
-        s = self.params.preload
-        assert s is not None  # underactuated: the design has its preload bar
-        rho = q[self._jid["rho"] - 1]
-        return 0.5 * s.spring.kt * (s.rod.length - rho - s.spring.free_length) ** 2
+        """Spring energy: the preload spring's Us = 1/2 kt (l4 - rho - l0)^2 (Eq. A7) and
+        the torsion springs' [J] (zero without springs)."""
+        energy = 0.0
+        for s in self.layout.springs:
+            energy += s.energy(q[s.tree_index])
+        return energy
 
     def potential_energy(
         self,
@@ -420,15 +416,18 @@ class Robot:
         return H
 
     def _add_spring(self, q: np.ndarray, g: np.ndarray | None, H: np.ndarray | None) -> None:
-        if not self.underactuated:
-            return
-        s = self.params.preload
-        assert s is not None  # underactuated: the design has its preload bar
-        k = self._jid["rho"] - 1
-        if g is not None:
-            g[k] -= s.spring.kt * (s.rod.length - q[k] - s.spring.free_length)
-        if H is not None:
-            H[k, k] += s.spring.kt
+        for s in self._linear_springs:
+            k = s.tree_index
+            if g is not None:
+                g[k] -= s.kt * (s.rod_length - q[k] - s.free_length)
+            if H is not None:
+                H[k, k] += s.kt
+        for t in self._torsion_springs:
+            k = t.tree_index
+            if g is not None:
+                g[k] += t.stiffness * (q[k] - t.rest)
+            if H is not None:
+                H[k, k] += t.stiffness
 
     # ------------------------------------------------ Lagrangian in paper x
     def lagrangian_terms(
@@ -490,7 +489,7 @@ class Robot:
         q = np.empty(self.nq)
         q[:m] = x_tree[:m]
         px, pz = float(x_tree[m]), float(x_tree[m + 1])
-        if layout.has_preload_bar:
+        if layout.polar_output:
             r = math.sqrt(px * px + pz * pz)
             q[m] = math.atan2(pz, px)
             q[m + 1] = r
@@ -510,10 +509,16 @@ class Robot:
         jac = self._jac_t_template.copy()
         jac[0::2, :m] = LX[:2, :m]
         jac[1::2, :m] = LZ[:2, :m]
-        if layout.has_preload_bar:
-            # preload spring (A7) on rho, then the polar map (q4, rho) -> (x, z)
-            kt, l4, lf = self._spring_constants
-            g_rho = tau[m + 1] - kt * (l4 - r - lf)
+        for t in self._torsion_springs:  # torsion springs on leg joints
+            grad[t.tree_index] += t.stiffness * (x_tree[t.tree_index] - t.rest)
+            hess[t.tree_index, t.tree_index] += t.stiffness
+        if layout.polar_output:
+            # springs along rho (A7), then the polar map (q4, rho) -> (x, z)
+            g_rho = tau[m + 1]
+            kt = 0.0
+            for s in self._linear_springs:
+                g_rho -= s.kt * (s.rod_length - r - s.free_length)
+                kt += s.kt
             (h44, h4r), (hr4, hrr) = dtau[m : m + 2, m : m + 2].tolist()
             bar = polar_chain_rule(px, pz, tau[m], g_rho, h44, h4r, hr4, hrr + kt)
             hess[m, m], hess[m, m + 1], hess[m + 1, m], hess[m + 1, m + 1] = bar[2:]

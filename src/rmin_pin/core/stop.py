@@ -76,12 +76,12 @@ class StopGeometry(NamedTuple):
 
 def stop_geometry(robot: Robot, stop: MechanicalStop | None = None) -> StopGeometry | None:
     """The :class:`StopGeometry` of ``robot``'s stop (``stop`` overrides the design's);
-    ``None`` without a stop or for the five-bar (no passive joint)."""
+    ``None`` without a stop or without distal passive joints (the five-bar)."""
     stop = robot.params.stop if stop is None else stop
-    if stop is None or not robot.underactuated:
-        return None
     layout = robot.layout
-    t13, t23 = (int(i) for i in layout.tree_of_qd[[1, 3]])
+    if stop is None or not layout.distal_passive:
+        return None
+    t13, t23 = (layout.coordinate_names.index(name) for name in layout.distal_passive)
     return StopGeometry(stop.angle, stop.rigid, float(stop.stiffness), (t13, t23), STOP_PAPER_INDEX)
 
 

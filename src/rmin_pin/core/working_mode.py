@@ -75,7 +75,7 @@ class WorkingModeBounds(NamedTuple):
     theta2_min: float  #: (16)
     theta2_max: float
     legs: LegGeometry  #: motor axes and proximal lengths, for theta_i
-    has_distal_joint: bool  #: R-Min: (14) applies to q13, q23
+    has_distal_joint: bool  #: (14) applies to the distal passive joints q13, q23 (R-Min)
     n_angles: int  #: number of angles [qa; qd] at the head of x
 
 
@@ -110,7 +110,7 @@ def working_mode_bounds(robot: Robot) -> WorkingModeBounds:
         *wm.theta1,
         *wm.theta2,
         leg_geometry(robot),
-        robot.underactuated,
+        bool(robot.layout.distal_passive),
         2 + robot.nd,
     )
     return bounds
@@ -214,10 +214,11 @@ def _x_from_fivebar(robot: Robot, legs: LegGeometry, qa, pxz) -> np.ndarray:
     x = np.zeros(robot.n)
     x[0:2] = qa
     qd = []
+    straight = [0.0] * (robot.layout.n_per_leg - 2)  # the joints after q_i2, straight
     for o, l1, q1 in ((legs.O11, legs.l11, qa[0]), (legs.O21, legs.l21, qa[1])):
         e = (o[0] + l1 * math.cos(q1), o[1] + l1 * math.sin(q1))
         q2 = wrap_angle(math.atan2(pxz[1] - e[1], pxz[0] - e[0]) - q1)
-        qd += [q2, 0.0] if robot.underactuated else [q2]
+        qd += [q2, *straight]
     x[2 : 2 + robot.nd] = qd
     x[-2:] = pxz
     return x

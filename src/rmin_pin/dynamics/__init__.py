@@ -57,10 +57,6 @@ from rmin_pin.dynamics.simulate import State, Trajectory, simulate
 from rmin_pin.dynamics.states import free_equilibrium, sample_working_mode_states
 from rmin_pin.dynamics.structure import (
     ACTUATED,
-    FIVEBAR,
-    RMIN,
-    STRUCTURES,
-    MechanismStructure,
     dependent_coordinate_names,
     generalized_coordinate_names,
     mechanism_structure,
@@ -68,19 +64,15 @@ from rmin_pin.dynamics.structure import (
 
 __all__ = [
     "ACTUATED",
-    "FIVEBAR",
     "LOOP_CLOSURES",
     "PLANTS",
-    "RMIN",
     "SINGULARITY_THRESHOLD",
-    "STRUCTURES",
     "Backend",
     "Closure",
     "FiveBarLoop",
     "LagrangePlant",
     "LoopGeometry",
     "MassAndBias",
-    "MechanismStructure",
     "PassiveFriction",
     "PinocchioPlant",
     "PlanarLoop",

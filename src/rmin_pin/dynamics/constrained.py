@@ -114,18 +114,8 @@ class ConstrainedTree:
         self.prox = pin.ProximalSettings(1e-12, mu, max_iter)
         names = robot.coordinate_names
         self.motor_index = np.array([names.index("q11"), names.index("q21")])
-        if robot.underactuated:
-            bar = robot.params.preload
-            assert bar is not None  # underactuated: the design has its preload bar
-            self._spring: tuple[float, float, float] | None = (
-                bar.spring.kt,
-                bar.rod.length,
-                bar.spring.free_length,
-            )
-            self._rho = names.index("rho")
-        else:
-            self._spring = None
-            self._rho = -1
+        #: the springs Pinocchio lacks (the preload spring on rho, Eq. A7)
+        self._springs = robot.layout.springs
         self.stop = stop_law(robot)  #: the stop's torque law, None without a stop
 
     def joint_force(self, q: np.ndarray, tau: np.ndarray, tree_force=None, v=None) -> np.ndarray:
@@ -133,9 +123,8 @@ class ConstrainedTree:
         and the mechanical stop's torque at ``(q, v)`` (``v = None``: at rest)."""
         f = np.zeros(self.nq) if tree_force is None else np.array(tree_force, dtype=float)
         f[self.motor_index] += tau
-        if self._spring is not None:
-            kt, l4, l0 = self._spring
-            f[self._rho] += kt * (l4 - q[self._rho] - l0)
+        for s in self._springs:
+            f[s.tree_index] += s.tension(q[s.tree_index])
         if self.stop is not None:
             self.stop.add_tree_force(f, q, np.zeros(self.nq) if v is None else v)
         return f

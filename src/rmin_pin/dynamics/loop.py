@@ -34,10 +34,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rmin_pin.core.layout import TreeLayout
 from rmin_pin.core.robot import Robot
-from rmin_pin.dynamics.structure import MechanismStructure, mechanism_structure
 from rmin_pin.dynamics.validation import finite_vector, format_vector
-from rmin_pin.errors import ClosureError, SingularityError
+from rmin_pin.errors import ClosureError, ModelError, SingularityError
 from rmin_pin.robots.parameters import RobotParameters
 
 __all__ = [
@@ -127,11 +127,11 @@ class PlanarLoop(abc.ABC):
     ----------
     params : RobotParameters
         Lengths of the links and the half-width of the base (Table 1).
-    structure : MechanismStructure
-        Coordinates of the mechanism.
+    structure : TreeLayout
+        Coordinates of the mechanism (``robot.layout``).
     """
 
-    def __init__(self, params: RobotParameters, structure: MechanismStructure) -> None:
+    def __init__(self, params: RobotParameters, structure: TreeLayout) -> None:
         self.name = params.name
         self.structure = structure
         self.base_half_width = params.base_half_width  # [m]
@@ -426,9 +426,10 @@ class FiveBarLoop(PlanarLoop):
         return np.column_stack([px, pz])
 
 
-#: The dispatch table: kind (``MechanismStructure.kind``) -> closure class.
-LOOP_CLOSURES: Mapping[str, type[PlanarLoop]] = MappingProxyType(
-    {"rmin": RMinLoop, "fivebar": FiveBarLoop}
+#: The closed forms by structure: (joints per leg, P has tree coordinates) -> closure
+#: class (three joints per leg meeting at the bar's P; two meeting at their tips).
+LOOP_CLOSURES: Mapping[tuple[int, bool], type[PlanarLoop]] = MappingProxyType(
+    {(3, True): RMinLoop, (2, False): FiveBarLoop}
 )
 
 
@@ -438,7 +439,13 @@ def loop_closure(robot: Robot) -> PlanarLoop:
     Raises
     ------
     ModelError
-        Neither the R-Min nor the five-bar structure.
+        No closed form for the robot's structure (neither R-Min's nor the five-bar's).
     """
-    structure = mechanism_structure(robot)
-    return LOOP_CLOSURES[structure.kind](robot.params, structure)
+    structure = robot.layout
+    key = (structure.n_per_leg, structure.polar_output)
+    if key not in LOOP_CLOSURES or structure.n_generalized != 2 * key[0] - 2:
+        raise ModelError(
+            f"robot {robot.name!r}: the closed-form closure needs the R-Min or five-bar "
+            f"structure, got tree coordinates {robot.coordinate_names}"
+        )
+    return LOOP_CLOSURES[key](robot.params, structure)

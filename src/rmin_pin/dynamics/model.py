@@ -35,12 +35,13 @@ import numpy as np
 import pinocchio as pin
 
 from rmin_pin.core import lapack
+from rmin_pin.core.layout import LinearSpring
 from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.loop import Closure, loop_closure
 from rmin_pin.dynamics.stop import StopLaw, stop_law
 from rmin_pin.dynamics.structure import ACTUATED
 from rmin_pin.dynamics.validation import NUMERIC_FAILURES, finite_vector, format_vector, overflow
-from rmin_pin.errors import SingularityError
+from rmin_pin.errors import ModelError, SingularityError
 
 __all__ = [
     "PreloadSpring",
@@ -57,20 +58,9 @@ __all__ = [
 ]
 
 
-class PreloadSpring(NamedTuple):
-    """The spring of the preload bar (Appendix A, Eq. A7), acting on ``rho = |AP|``."""
-
-    kt: float  # [N/m]
-    rod_length: float  # l4 [m]
-    free_length: float  # l0 [m]
-
-    def tension(self, rho):
-        """``kt (l4 - rho - l0) = -dUs/drho`` [N]: the generalised force on ``rho``."""
-        return self.kt * (self.rod_length - rho - self.free_length)
-
-    def energy(self, rho):
-        """``Us = kt (l4 - rho - l0)^2 / 2`` [J] (Eq. A7)."""
-        return 0.5 * self.kt * (self.rod_length - rho - self.free_length) ** 2
+#: The spring of the preload bar (Appendix A, Eq. A7), acting on ``rho = |AP|``: the
+#: structure's spring along a prismatic joint (``robot.layout.springs``).
+PreloadSpring = LinearSpring
 
 
 class ReducedTerms(NamedTuple):
@@ -281,13 +271,18 @@ class ReducedModel:
         self.nq = robot.nq
         self.ng = self.g_idx.size
         self.nc = self.d_idx.size
+        if structure.torsion_springs or len(structure.linear_springs) > 1:
+            raise ModelError(
+                f"robot {robot.name!r}: the reduced dynamics takes one spring along rho, "
+                f"got {list(structure.springs)}"
+            )
         self.spring: PreloadSpring | None = None
         self.rho_index: int | None = None
-        if "rho" in structure.tree:
-            bar = robot.params.preload
-            assert bar is not None  # rho in the tree: the design has its preload bar
-            self.spring = PreloadSpring(bar.spring.kt, bar.rod.length, bar.spring.free_length)
-            self.rho_index = structure.tree.index("rho")
+        self._spring3: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        for spring in structure.linear_springs:
+            self.spring = spring
+            self.rho_index = spring.tree_index
+            self._spring3 = (spring.kt, spring.rod_length, spring.free_length)
         self.closure_frames = tuple(
             (robot.model.getFrameId(c["frame1"]), robot.model.getFrameId(c["frame2"]))
             for c in robot.sidecar["closures"]
@@ -338,7 +333,7 @@ class ReducedModel:
         Mt = pin.crba(model, data, q)
         bias = pin.rnea(model, data, q, dq, sdot)  # M_t S' qg' + h_t (Coriolis + gravity)
         if self.spring is not None:
-            kt, l4, l0 = self.spring
+            kt, l4, l0 = self._spring3
             k = self.rho_index
             bias[k] -= kt * (l4 - q_l[k] - l0)  # dUs/drho = -spring.tension (Eq. A7), inlined
         if self.stop is not None:  # the stop torque on q13, q23 (generalised force Q)

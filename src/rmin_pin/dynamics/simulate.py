@@ -180,7 +180,7 @@ class Trajectory:
     def to_frame(self):
         """The arrays as a :class:`pandas.DataFrame`, one column per coordinate named
         after it (``t``, ``qg.q11``, ``q.rho``, ``p.x``, ``tau.q21``...; needs pandas)."""
-        return series_frame(series_columns(self.series(), column_names(self.qg.shape[1])))
+        return series_frame(series_columns(self.series(), column_names(self.design)))
 
     def __repr__(self) -> str:
         n, ng = self.qg.shape

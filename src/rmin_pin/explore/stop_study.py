@@ -174,7 +174,7 @@ def study_record(
     record: dict = {
         "design": robot.name,
         "design_hash": robot.design_hash,
-        "underactuated": robot.underactuated,
+        "has_unactuated": robot.layout.has_unactuated,
         "theta_s_deg": None if stop is None else stop.angle_deg,
         "stop_kind": None if stop is None else stop.kind,
         **workspace_metric(robot, resolution),

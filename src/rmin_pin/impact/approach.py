@@ -287,8 +287,7 @@ def _reference(robot, config, speed, accel, statics) -> tuple[MotorReference, fl
 
 def initial_qg(robot: Robot, ref: MotorReference) -> np.ndarray:
     """``qg`` of the first reference sample (the quasi-static equilibrium at rest)."""
-    qa, qd = ref.qa[0], ref.qd[0]
-    return np.array([qa[0], qa[1], qd[0], qd[2]]) if robot.underactuated else qa.copy()
+    return robot.layout.generalized_from_statics(ref.qa[0], ref.qd[0])
 
 
 def settle_controller(ctl: ComputedTorqueController, plant, qg: np.ndarray) -> bool:

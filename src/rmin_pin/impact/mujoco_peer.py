@@ -184,7 +184,7 @@ def mujoco_impact(
     cp = run.log.checkpoints[restart_index(plant, run.log, ref_contact, setup.geometry)]
     ctl = copy.copy(cp.controller)
     params = robot.params
-    stop = params.stop if robot.underactuated else None
+    stop = params.stop if robot.layout.distal_passive else None
     if stop is not None and stop.rigid and rigid_stop == "law":
         stop = dataclasses.replace(stop, kind="bumper", stiffness=stop.dynamic_stiffness)
         params = dataclasses.replace(params, stop=stop)
@@ -202,7 +202,7 @@ def mujoco_impact(
     mq = qadr[[names.index("q11"), names.index("q21")]]
     mdofs = dofs[[names.index("q11"), names.index("q21")]]
     links = _Links(m, params)
-    passive = [dofs[names.index(c)] for c in ("q13", "q23")] if robot.underactuated else []
+    passive = [dofs[names.index(c)] for c in robot.layout.distal_passive]
     i13, i23 = passive if passive else (0, 0)
     period = ctl.period
     steps = max(1, round(period / timestep))

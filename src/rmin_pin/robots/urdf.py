@@ -36,6 +36,8 @@ from rmin_pin.robots.parameters import RobotParameters
 __all__ = [
     "urdf_string",
     "closure_sidecar",
+    "bar_points",
+    "dynamics_seeds",
     "write_robot_files",
     "write_design_files",
     "SIDECAR_FORMAT",
@@ -198,6 +200,30 @@ def urdf_string(params: RobotParameters) -> str:
         "     `python -m rmin_pin.robots.urdf urdf/`. -->\n"
     )
     return '<?xml version="1.0" ?>\n' + header + ET.tostring(tree, encoding="unicode") + "\n"
+
+
+#: ``(nominal, rest_guess)`` of ``qg`` of the two families (``TreeLayout.nominal``,
+#: ``TreeLayout.rest_guess``): near the middle of the working mode, and the proximal
+#: links about 8 degrees inward of the vertical [rad].
+_DYNAMICS_SEEDS = {
+    3: ((-2.2532, -0.8884, 1.55, -1.55), (-1.43, -1.71, 0.05, -0.05)),
+    2: ((-2.25, -0.89), (-1.48, -1.66)),
+}
+
+
+def dynamics_seeds(params: RobotParameters) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """``(nominal, rest_guess)`` of the generalised coordinates ``qg`` of a design's
+    family (R-Min: ``[q11, q21, q12, q22]``; five-bar: ``[q11, q21]``) [rad]."""
+    return _DYNAMICS_SEEDS[params.n_links_per_leg]
+
+
+def bar_points(params: RobotParameters) -> dict[str, tuple[str, tuple[float, float, float]]]:
+    """Named points of the preload bar (R-Min): ``S4`` (rod) and ``S5`` (sleeve) centres of
+    mass, each as ``(joint, offset in its frame [m])``; none for the five-bar."""
+    bar = params.preload
+    if bar is None:
+        return {}
+    return {"S4": ("rho", (-bar.rod.com, 0.0, 0.0)), "S5": ("q4", (bar.sleeve.com, 0.0, 0.0))}
 
 
 def closure_sidecar(params: RobotParameters, urdf_name: str | None = None) -> dict[str, Any]:

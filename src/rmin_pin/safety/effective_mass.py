@@ -66,7 +66,7 @@ _RIGID = 1e-12  # inverse inertia below this fraction of the largest is "rigid"
 
 def generalized_names(robot: Robot) -> tuple[str, ...]:
     """Names of qg (Eqs. 17-19): ``(q11, q21, q12, q22)`` or ``(q11, q21)``."""
-    return ("q11", "q21", "q12", "q22") if robot.underactuated else ("q11", "q21")
+    return robot.layout.generalized
 
 
 def velocity_map(robot: Robot, q: np.ndarray) -> np.ndarray:

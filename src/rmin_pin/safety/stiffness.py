@@ -127,7 +127,7 @@ def controller_stiffness(
     else:
         raise InputError(f"state must be 'equilibrium' or 'estimated', got {state!r}")
     M = _reduced_mass_matrix(robot, qg)
-    if robot.underactuated:
+    if robot.layout.unactuated:  # eliminate qu (Appendix C)
         M11, M12, M21, M22 = M[:2, :2], M[:2, 2:], M[2:, :2], M[2:, 2:]
         Mr = M11 - M12 @ np.linalg.solve(M22, M21)
     else:

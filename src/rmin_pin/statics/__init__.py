@@ -11,7 +11,6 @@ One module per job:
 * :mod:`~rmin_pin.statics.stability`: the reduced Hessian ``Z^T H Z`` (Eqs. 5-6);
 * :mod:`~rmin_pin.statics.solver`: what the solvers reuse per robot (kept here, not
   on the robot);
-* :mod:`~rmin_pin.statics.structure`: R-Min and five-bar, one structure object each;
 * :mod:`~rmin_pin.statics.stop`: the mechanical stop of Sec. 5.3 (active-set Newton
   for a rigid stop, the bumper's energy);
 * :mod:`~rmin_pin.statics.kinematostatics`: Eqs. (7)-(10), singularities, point
@@ -82,7 +81,6 @@ from rmin_pin.statics.stability import (
     reduced_hessian_eigenvalues,
     symmetric_eigenvalues,
 )
-from rmin_pin.statics.structure import STRUCTURES, Structure, structure_of
 from rmin_pin.statics.workspace import (
     DEFAULT_SEED_POINT,
     WorkspaceMap,
@@ -109,10 +107,8 @@ __all__ = [
     "SCREEN_MARGIN",
     "SINGULARITY_TOL",
     "STABILITY_TOL",
-    "STRUCTURES",
     "SingularityType",
     "StaticsSolver",
-    "Structure",
     "VIOLATION_LABELS",
     "Velocity",
     "WorkspaceMap",
@@ -146,7 +142,6 @@ __all__ = [
     "solve_grid",
     "solve_kkt",
     "statics_solver",
-    "structure_of",
     "symmetric_eigenvalues",
     "workspace_grid",
 ]

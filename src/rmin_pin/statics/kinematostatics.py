@@ -448,7 +448,7 @@ def paper_point_jacobian(robot: Robot, name: str, x) -> np.ndarray:
     angles = 2 + layout.nd  # [qa; qd]: the leg joints, in paper order
     Jx = np.zeros((2, robot.n))
     Jx[:, :angles] = Jq[:, np.concatenate([layout.tree_of_qa, layout.tree_of_qd])]
-    if layout.has_preload_bar:
+    if layout.polar_output:
         i4, ir = layout.bar_index
         px, pz = x[-2], x[-1]
         r2 = px * px + pz * pz

@@ -139,7 +139,10 @@ class PlanarKKT:
         self._J03 = self.data.J[:3]
         k, m, n = layout.n_per_leg, layout.n_leg_coordinates, layout.n
         self.k, self.m, self.n = k, m, n
-        self.has_preload_bar = layout.has_preload_bar
+        #: P has tree coordinates ``(q4, rho)`` after the legs (the block of p in H)
+        self.polar_output = layout.polar_output
+        #: the closed form of the reduced Hessian applies (free motion, block kernel)
+        self.block_kernel = layout.block_kernel
         self.axes = axes
         self._fext = pin.StdVec_Force()
         for _ in range(self.model.njoints):
@@ -150,11 +153,12 @@ class PlanarKKT:
         self._f2 = self._fext[j2].vector
         o1, o2 = layout.tip_offset_x
         v1, v2 = j1 - 1, j2 - 1  # velocity index of each tip joint
-        if self.has_preload_bar:
-            bar = robot.params.preload
-            assert bar is not None  # has_preload_bar: the design has its preload bar
-            #: preload spring (Eq. A7): stiffness kt [N/m], rod length l4 [m], free length [m]
-            self._spring = (bar.spring.kt, bar.rod.length, bar.spring.free_length)
+        #: spring along rho (Eq. A7): stiffness kt [N/m], rod length l4 [m], free length [m]
+        springs = layout.linear_springs
+        self._spring = (
+            (springs[0].kt, springs[0].rod_length, springs[0].free_length)
+            if springs else (0.0, 0.0, 0.0)
+        )  # fmt: skip
         self._kernel: ModuleType | None = None  # rmin_pin.statics.kkt_kernel, once used
         w_ = n + 4
         # flat indices written at each evaluation: the tip Jacobians [X1, Z1, X2, Z2] in J
@@ -163,18 +167,18 @@ class PlanarKKT:
         legs = (range(k), range(k), range(k, m), range(k, m))
         J_of = [flat_indices([n + i], cols, w_).ravel() for i, cols in enumerate(legs)]
         JT_of = [flat_indices(cols, [n + i], w_).ravel() for i, cols in enumerate(legs)]
-        blocks = np.array(_block_indices(w_, k, m, self.has_preload_bar))
+        blocks = np.array(_block_indices(w_, k, m, self.polar_output))
         self._flat_write = np.concatenate([*J_of, *JT_of, blocks])
-        self._flat_dtau = np.array(_block_indices(self.model.nv, k, m, self.has_preload_bar))
+        self._flat_dtau = np.array(_block_indices(self.model.nv, k, m, self.polar_output))
         nw = self._flat_write.size
-        spring = self._spring if self.has_preload_bar else (0.0, 0.0, 0.0)
+        spring = self._spring
         # the kernels' arrays in two buffers (few arguments: a numba call costs ~0.15 us
         # an argument): floats [kkt_matrix | residual | written | consts | scratch] and
         # ints [k, m, n, v1, v2, bar, w, nw, nd, nv | flat_write | flat_dtau]
         # (rmin_pin.statics.kkt_kernel)
         self._fbuf = np.zeros(w_ * w_ + w_ + nw + 8 + 5)
         self._ibuf = np.array(
-            [k, m, n, v1, v2, int(self.has_preload_bar), w_, nw, self._flat_dtau.size,
+            [k, m, n, v1, v2, int(self.polar_output), w_, nw, self._flat_dtau.size,
              self.model.nv, *self._flat_write.tolist(), *self._flat_dtau.tolist()],
             dtype=np.int64,
         )  # fmt: skip
@@ -231,8 +235,8 @@ class PlanarKKT:
         motion; ``None`` when the closed form does not apply (a leg with (nearly)
         aligned distal links).
         """
-        if not self.has_preload_bar:
-            return ()  # the five-bar: no free motion once qa (or p) is fixed
+        if not self.block_kernel:
+            return ()  # no free motion once qa (or p) is fixed (the five-bar)
         if self.k != 3:
             return None
         kernel = self._kernel
@@ -305,8 +309,10 @@ class GeneralKKT:
 
 def planar_kkt(robot: Robot) -> PlanarKKT | None:
     """A new :class:`PlanarKKT` of ``robot``, or ``None`` when the fast path does not
-    apply (tips off the links' x axes, or not a pair of planar chains)."""
-    if not robot.layout.planar_tips:
+    apply (tips off the links' x axes, not a pair of planar chains, torsion springs or
+    more than one spring along rho)."""
+    layout = robot.layout
+    if not layout.planar_tips or layout.torsion_springs or len(layout.linear_springs) > 1:
         return None
     axes = planar_chain_axes(robot)
     return None if axes is None else PlanarKKT(robot, axes)

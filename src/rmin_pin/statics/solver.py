@@ -25,7 +25,6 @@ from rmin_pin.core.stop import StopGeometry, stop_geometry
 from rmin_pin.core.working_mode import LegGeometry, WorkingModeBounds, working_mode_bounds
 from rmin_pin.errors import InputError
 from rmin_pin.statics.kkt import GeneralKKT, PlanarKKT, flat_indices, planar_kkt
-from rmin_pin.statics.structure import Structure, structure_of
 
 __all__ = [
     "kkt_system","NewtonBlocks", "PaperBlocks", "StaticsSolver", "newton_blocks", "statics_solver"]
@@ -127,8 +126,9 @@ class StaticsSolver:
         Name of the robot.
     layout : TreeLayout
         The robot's index maps (``robot.layout``).
-    structure : Structure
-        R-Min or five-bar (:mod:`rmin_pin.statics.structure`).
+    structure : TreeLayout
+        The robot's structure (``robot.layout``): whether the straight-leg closed form
+        is exact, the closed-form kernel, the tree coordinates of P.
     planar_kkt : PlanarKKT or None
         The fast KKT assembler, None when it does not apply.
     forward, inverse : NewtonBlocks
@@ -146,7 +146,7 @@ class StaticsSolver:
 
     robot_name: str
     layout: TreeLayout
-    structure: Structure
+    structure: TreeLayout
     planar_kkt: PlanarKKT | None
     forward: NewtonBlocks
     inverse: NewtonBlocks
@@ -212,7 +212,7 @@ def statics_solver(robot: Robot) -> StaticsSolver:
     solver = StaticsSolver(
         robot_name=robot.name,
         layout=layout,
-        structure=structure_of(robot),
+        structure=robot.layout,
         planar_kkt=planar_kkt(robot),
         forward=forward,
         inverse=newton_blocks(layout, "p"),

@@ -34,7 +34,7 @@ def draw_configuration(ax, robot: Robot, q: np.ndarray, **style) -> None:
     pts = robot.points(q)
     chain = np.array([pts[n] for n in _leg_chain(robot)])
     ax.plot(chain[:, 0], chain[:, 1], "-o", ms=3, **style)
-    if robot.underactuated:
+    if robot.layout.polar_output:  # the preload bar from A to P
         bar = np.array([pts["A"], pts["P"]])
         ax.plot(bar[:, 0], bar[:, 1], ":", lw=1, color=style.get("color", "k"))
 

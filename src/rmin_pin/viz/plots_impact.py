@@ -203,10 +203,10 @@ def _stick(ax, robot, q, color, lw):
     for leg in LinkGeometry(robot).joint_points(q):
         pts = np.array(leg)
         ax.plot(pts[:, 0], pts[:, 1], "-o", color=color, lw=lw, ms=3)
-    if robot.underactuated:
+    for spring in robot.layout.linear_springs:  # the preload rod, through P
         p = robot.point("P", q)
         u = p / np.linalg.norm(p)
-        rod = robot.params.preload.rod.length
+        rod = spring.rod_length
         ax.plot([p[0], p[0] - rod * u[0]], [p[1], p[1] - rod * u[1]], color=color, lw=0.8)
 
 

@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 from rmin_pin.core.loading import load
 from rmin_pin.core.robot import Robot
 from rmin_pin.errors import InputError
-from rmin_pin.robots.configurations import DISTAL_CONTACT, IMPACT_CONFIGURATIONS
+from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS, distal_contact_point
 from rmin_pin.safety.effective_mass import ContactMap
 from rmin_pin.safety.stiffness import Stiffness, contact_stiffness
 from rmin_pin.statics.equilibrium import Equilibrium, inverse_geometrico_static
@@ -74,7 +74,7 @@ def ellipse_cases(
         for cfg_name in configs:
             cfg = IMPACT_CONFIGURATIONS[cfg_name]
             eq = inverse_geometrico_static(robot, cfg.p)
-            point = "P" if at_p else DISTAL_CONTACT["rmin" if robot.underactuated else "fivebar"]
+            point = "P" if at_p else distal_contact_point(robot.params)
             out.append(EllipseCase(robot, cfg_name, eq, contact_stiffness(robot, eq, point)))
     return out
 
@@ -91,7 +91,7 @@ def draw_robot(
         xy = np.array(chain)
         ax.plot(xy[:, 0], xy[:, 1], ls, lw=1.5, label=label if i == 1 else None, **kw)
         ax.plot(xy[:-1, 0], xy[:-1, 1], "o", ms=3, **kw)
-    if robot.underactuated:
+    if robot.layout.polar_output:  # the preload bar from A to P
         ax.plot([0.0, pts["P"][0]], [0.0, pts["P"][1]], ":", lw=1, **kw)
     ax.plot(*pts["P"], "s", ms=4, **kw)
 
