@@ -287,7 +287,9 @@ class TreeLayout:
         model : pinocchio.Model
         sidecar : mapping, optional
             The closure sidecar of the family generator: its ``actuated`` joints
-            (default ``q11, q21``) and its ``preload_spring`` (default none).
+            (default ``q11, q21``), its ``preload_spring`` (default none) and, if any,
+            ``torsion_springs`` (``joint``, ``stiffness`` [N m/rad], ``rest`` [rad]; the
+            family generators write none).
         seeds : (tuple, tuple), optional
             ``(nominal, rest_guess)`` of ``qg`` (default: zeros).
 
@@ -350,6 +352,12 @@ class TreeLayout:
             springs.append(LinearSpring(
                 spring["stiffness"] * spring["count"], spring["rod_length"],
                 spring["free_length"], joint, names.index(joint)))  # fmt: skip
+        for t in sidecar.get("torsion_springs", ()):
+            joint = str(t.get("joint"))
+            if joint not in names[:m]:
+                raise ModelError(f"torsion spring on {joint!r}: not a joint of the legs")
+            stiffness, rest = float(t["stiffness"]), float(t.get("rest", 0.0))
+            springs.append(TorsionSpring(stiffness, rest, joint, names.index(joint)))
         nominal, rest_guess = seeds if seeds is not None else ((0.0,) * (2 + len(unactuated)),) * 2
         return cls(
             coordinate_names=names,
