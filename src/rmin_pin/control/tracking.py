@@ -44,7 +44,7 @@ from rmin_pin.robots.parameters import RobotParameters
 
 __all__ = ["TrackingResult", "initial_state", "track"]
 
-_P = slice(2, 4)  # P = [x, z] in qc (``MechanismStructure.dependent``)
+_P = slice(2, 4)  # P = [x, z] in qc (``TreeLayout.dependent``)
 
 
 @dataclass(frozen=True, eq=False)

@@ -39,7 +39,7 @@ class PassiveFriction:
         Velocity scale of the ``tanh`` smoothing [rad/s].
     joints : tuple of str or None
         Tree joints with friction; default the passive revolute joints of the legs
-        (``MechanismStructure.friction_joints``), ``(q12, q13, q22, q23)`` for R-Min
+        (``TreeLayout.friction_joints``), ``(q12, q13, q22, q23)`` for R-Min
         and ``(q12, q22)`` for the five-bar. The preload bar joints ``q4`` (rotation
         at A) and ``rho`` (rod sliding in the sleeve) may be added by name.
     """

@@ -237,13 +237,13 @@ class ReducedModel:
     Raises
     ------
     ModelError
-        Neither structure (:func:`rmin_pin.dynamics.structure.mechanism_structure`).
+        No closed-form closure for the structure (:func:`rmin_pin.dynamics.loop.loop_closure`).
 
     Attributes
     ----------
     loop : rmin_pin.dynamics.loop.PlanarLoop
         The closed-form closure of the robot.
-    structure : rmin_pin.dynamics.structure.MechanismStructure
+    structure : rmin_pin.core.layout.TreeLayout
     model, data : pinocchio.Model, pinocchio.Data
         The robot's opened tree and this evaluator's own data.
     name : str

@@ -32,7 +32,7 @@ def free_equilibrium(robot: Robot, guess=None, tol: float = 1e-10) -> np.ndarray
     ----------
     robot : Robot
     guess : array_like, optional
-        Start ``qg`` (default ``MechanismStructure.rest_guess``: proximal links about
+        Start ``qg`` (default ``TreeLayout.rest_guess``: proximal links about
         8 degrees inward of the vertical).
     tol : float
         Maximum ``|c(qg, 0)|`` accepted [N m].
@@ -68,7 +68,7 @@ def sample_working_mode_states(
 ) -> list[tuple[np.ndarray, np.ndarray]]:
     """``n`` random states ``(qg, dqg)`` of the working mode.
 
-    ``qg`` within ``spread`` [rad] of ``MechanismStructure.nominal``
+    ``qg`` within ``spread`` [rad] of ``TreeLayout.nominal``
     (-2.2532, -0.8884, 1.55, -1.55) (five-bar: (-2.25, -0.89)), kept only when it
     closes and satisfies inequalities (11)-(16); ``dqg`` uniform in +-``rate`` [rad/s].
     For benchmarks and sweeps.
