@@ -188,9 +188,14 @@ class Robot:
         )
         self._t_of_x = np.argsort(self._x_of_t)
         layout = self.layout
-        #: the springs along prismatic joints, and on revolute joints, of the structure
-        self._linear_springs = layout.linear_springs
-        self._torsion_springs = layout.torsion_springs
+        #: the structure's springs as plain tuples (hot paths): along rho (Eq. A7)
+        #: ``(index, kt, l4, l0)``, torsion springs ``(index, k, rest)``
+        self._linear_springs = tuple(
+            (s.tree_index, s.kt, s.rod_length, s.free_length) for s in layout.linear_springs
+        )
+        self._torsion_springs = tuple(
+            (s.tree_index, s.stiffness, s.rest) for s in layout.torsion_springs
+        )
         self._zero_force = pin.Force.Zero()
         self._fext = pin.StdVec_Force()
         for _ in range(self.model.njoints):
@@ -368,8 +373,10 @@ class Robot:
         spring's ``kt (l4 - rho - l0)`` on rho (Eq. A7), a torsion spring's
         ``-k (q - rest)`` on its joint (zero without springs) (nq,) [N or N m]."""
         f = np.zeros(self.nq)
-        for s in self.layout.springs:
-            f[s.tree_index] += s.tension(q[s.tree_index])
+        for i, kt, l4, l0 in self._linear_springs:
+            f[i] += kt * (l4 - q[i] - l0)
+        for i, k, rest in self._torsion_springs:
+            f[i] -= k * (q[i] - rest)
         return f
 
     # ------------------------------------------------------------- energy
@@ -377,8 +384,10 @@ class Robot:
         """Spring energy: the preload spring's Us = 1/2 kt (l4 - rho - l0)^2 (Eq. A7) and
         the torsion springs' [J] (zero without springs)."""
         energy = 0.0
-        for s in self.layout.springs:
-            energy += s.energy(q[s.tree_index])
+        for i, kt, l4, l0 in self._linear_springs:
+            energy += 0.5 * kt * (l4 - q[i] - l0) ** 2
+        for i, k, rest in self._torsion_springs:
+            energy += 0.5 * k * (q[i] - rest) ** 2
         return energy
 
     def potential_energy(
@@ -416,18 +425,16 @@ class Robot:
         return H
 
     def _add_spring(self, q: np.ndarray, g: np.ndarray | None, H: np.ndarray | None) -> None:
-        for s in self._linear_springs:
-            k = s.tree_index
+        for k, kt, l4, l0 in self._linear_springs:
             if g is not None:
-                g[k] -= s.kt * (s.rod_length - q[k] - s.free_length)
+                g[k] -= kt * (l4 - q[k] - l0)
             if H is not None:
-                H[k, k] += s.kt
-        for t in self._torsion_springs:
-            k = t.tree_index
+                H[k, k] += kt
+        for k, stiffness, rest in self._torsion_springs:
             if g is not None:
-                g[k] += t.stiffness * (q[k] - t.rest)
+                g[k] += stiffness * (q[k] - rest)
             if H is not None:
-                H[k, k] += t.stiffness
+                H[k, k] += stiffness
 
     # ------------------------------------------------ Lagrangian in paper x
     def lagrangian_terms(
@@ -509,16 +516,16 @@ class Robot:
         jac = self._jac_t_template.copy()
         jac[0::2, :m] = LX[:2, :m]
         jac[1::2, :m] = LZ[:2, :m]
-        for t in self._torsion_springs:  # torsion springs on leg joints
-            grad[t.tree_index] += t.stiffness * (x_tree[t.tree_index] - t.rest)
-            hess[t.tree_index, t.tree_index] += t.stiffness
+        for i, stiffness, rest in self._torsion_springs:  # torsion springs on leg joints
+            grad[i] += stiffness * (x_tree[i] - rest)
+            hess[i, i] += stiffness
         if layout.polar_output:
             # springs along rho (A7), then the polar map (q4, rho) -> (x, z)
             g_rho = tau[m + 1]
             kt = 0.0
-            for s in self._linear_springs:
-                g_rho -= s.kt * (s.rod_length - r - s.free_length)
-                kt += s.kt
+            for _, k_s, l4, lf in self._linear_springs:
+                g_rho -= k_s * (l4 - r - lf)
+                kt += k_s
             (h44, h4r), (hr4, hrr) = dtau[m : m + 2, m : m + 2].tolist()
             bar = polar_chain_rule(px, pz, tau[m], g_rho, h44, h4r, hr4, hrr + kt)
             hess[m, m], hess[m, m + 1], hess[m + 1, m], hess[m + 1, m + 1] = bar[2:]

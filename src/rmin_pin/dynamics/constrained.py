@@ -114,8 +114,13 @@ class ConstrainedTree:
         self.prox = pin.ProximalSettings(1e-12, mu, max_iter)
         names = robot.coordinate_names
         self.motor_index = np.array([names.index("q11"), names.index("q21")])
-        #: the springs Pinocchio lacks (the preload spring on rho, Eq. A7)
-        self._springs = robot.layout.springs
+        layout = robot.layout
+        #: the springs Pinocchio lacks, as plain tuples (the hot path): the preload spring
+        #: on rho (Eq. A7) ``(index, kt, l4, l0)``, torsion springs ``(index, k, rest)``
+        self._linear = tuple(
+            (s.tree_index, s.kt, s.rod_length, s.free_length) for s in layout.linear_springs
+        )
+        self._torsion = tuple((s.tree_index, s.stiffness, s.rest) for s in layout.torsion_springs)
         self.stop = stop_law(robot)  #: the stop's torque law, None without a stop
 
     def joint_force(self, q: np.ndarray, tau: np.ndarray, tree_force=None, v=None) -> np.ndarray:
@@ -123,8 +128,10 @@ class ConstrainedTree:
         and the mechanical stop's torque at ``(q, v)`` (``v = None``: at rest)."""
         f = np.zeros(self.nq) if tree_force is None else np.array(tree_force, dtype=float)
         f[self.motor_index] += tau
-        for s in self._springs:
-            f[s.tree_index] += s.tension(q[s.tree_index])
+        for i, kt, l4, l0 in self._linear:
+            f[i] += kt * (l4 - q[i] - l0)
+        for i, k, rest in self._torsion:
+            f[i] -= k * (q[i] - rest)
         if self.stop is not None:
             self.stop.add_tree_force(f, q, np.zeros(self.nq) if v is None else v)
         return f
