@@ -21,6 +21,7 @@ import math
 from pathlib import Path
 
 from rmin_pin.errors import ModelError
+from rmin_pin.mechanism.configurations import ContactConfiguration, table4_configurations
 from rmin_pin.mechanism.description import (
     Closure,
     Home,
@@ -125,16 +126,46 @@ def three_rrr() -> Mechanism:
         points=tuple(points),
         working_mode=WorkingMode(orientations=tuple(modes)),
         motor_torque_limit=3.0,
+        configurations=_three_rrr_configurations(ra, rb, l1, l2),
     )
 
 
-def _family_points(b: float, tip: str) -> tuple[tuple[NamedPoint, ...], WorkingMode]:
+def _three_rrr_configurations(ra, rb, l1, l2) -> tuple[ContactConfiguration, ...]:
+    """A designer's four impacts of the 3-RRR at home (the platform at the origin):
+
+    * ``platform_up`` / ``platform_out``: the platform's centre moving and hit along
+      +z (between legs 2 and 3) and along -30 deg (between legs 1 and 2), the free
+      directions between the legs;
+    * ``distal_normal`` / ``distal_down``: the middle of the distal link of leg 1 (the
+      lower leg), hit by an IFMD normal to the link away from the robot (``B1 -> C1``
+      turned by +90 deg, -53.1 deg at home), moving along that normal or along -z.
+    """
+    home, a1 = (0.0, 0.0, 0.0), THREE_RRR_ALPHA[0]
+    b1 = (rb * math.cos(a1), rb * math.sin(a1))
+    A1 = (ra * math.cos(a1), ra * math.sin(a1))
+    theta, _ = two_link_guess(A1, b1, l1, l2, ccw=True)
+    c1 = (A1[0] + l1 * math.cos(theta), A1[1] + l1 * math.sin(theta))
+    normal = math.atan2(c1[0] - b1[0], b1[1] - c1[1])  # B1 -> C1 turned by +90 deg
+    up, out, down = math.pi / 2, -math.pi / 6, -math.pi / 2
+    mid = f"distal_1@{l2 / 2:g}"
+    return (
+        ContactConfiguration("platform_up", "platform", up, up, output=home),
+        ContactConfiguration("platform_out", "platform", out, out, output=home),
+        ContactConfiguration("distal_normal", mid, normal, normal, home, arm=("B1", "C1")),
+        ContactConfiguration("distal_down", mid, down, normal, home, arm=("B1", "C1")),
+    )
+
+
+def _family_points(
+    b: float, tip: str, three: bool = False
+) -> tuple[tuple[NamedPoint, ...], WorkingMode]:
     """Named points and working mode (11)-(16) of a two-leg design of the R-Min family.
 
     (15) ``0 < theta_1 < pi``: P counter-clockwise of O11->O12; (16) ``-pi < theta_2 <
     0``: O22 counter-clockwise of O21->P; (13) ``z < 0``: P counter-clockwise of the
-    line from (1, 0) to (-1, 0).
+    line from (1, 0) to (-1, 0). Legs of three links also name O13 and O23.
     """
+    elbows = (NamedPoint("O13", "link_13"), NamedPoint("O23", "link_23")) if three else ()
     points = (
         NamedPoint("O11", _WORLD, (-b, 0.0)),
         NamedPoint("O21", _WORLD, (b, 0.0)),
@@ -143,6 +174,7 @@ def _family_points(b: float, tip: str) -> tuple[tuple[NamedPoint, ...], WorkingM
         NamedPoint("P", tip),
         NamedPoint("right", _WORLD, (1.0, 0.0)),
         NamedPoint("left", _WORLD, (-1.0, 0.0)),
+        *elbows,
     )
     orient = (
         Orientation("O11", "O12", "P"),
@@ -177,8 +209,10 @@ def _wm_ranges(params: RobotParameters, three: bool) -> tuple[tuple[str, float, 
 def from_design(params: RobotParameters) -> Mechanism:
     """A design of the R-Min family as a mechanism (same URDF as the family's core)."""
     urdf = urdf_string(params)
-    points, wm = _family_points(params.base_half_width, "P" if params.preload else "leg1_tip")
     three = len(params.legs[0]) == 3
+    points, wm = _family_points(
+        params.base_half_width, "P" if params.preload else "leg1_tip", three
+    )
     wm = WorkingMode(_wm_ranges(params, three), wm.orientations)
     home = _family_home(params)
     if params.preload is not None:
@@ -214,6 +248,7 @@ def from_design(params: RobotParameters) -> Mechanism:
         points=points,
         working_mode=wm,
         motor_torque_limit=params.motor_torque_limit,
+        configurations=table4_configurations(params),
     )
 
 
@@ -248,7 +283,7 @@ def rmin_torsion() -> Mechanism:
         joints,
         "R-Min legs with torsion springs on q13, q23 (rmin_pin issue 22)",
     )
-    points, orient = _family_points(b, "leg1_tip")
+    points, orient = _family_points(b, "leg1_tip", True)
     return Mechanism(
         name="rmin_torsion",
         urdf=urdf,
@@ -260,6 +295,7 @@ def rmin_torsion() -> Mechanism:
         points=points,
         working_mode=WorkingMode(_wm_ranges(params, True), orient.orientations),
         motor_torque_limit=23.9,
+        configurations=table4_configurations(params),
     )
 
 

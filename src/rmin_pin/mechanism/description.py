@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass, field
 
 from rmin_pin.errors import ModelError
+from rmin_pin.mechanism.configurations import ContactConfiguration, find_configuration
 
 __all__ = [
     "CLOSURE_TYPES",
@@ -358,6 +359,9 @@ class Mechanism:
         Largest motor torque [N m] (``inf``: unlimited).
     gravity : float
         Gravity along −z [m/s²].
+    configurations : tuple of ContactConfiguration
+        Its impact configurations (:mod:`rmin_pin.mechanism.configurations`); their
+        contact points are resolved against the URDF by the model.
     """
 
     name: str
@@ -373,12 +377,21 @@ class Mechanism:
     stops: tuple[JointStop, ...] = ()
     motor_torque_limit: float = math.inf
     gravity: float = 9.81
+    configurations: tuple[ContactConfiguration, ...] = ()
 
     def __post_init__(self) -> None:
         _name("mechanism name", self.name)
         if not isinstance(self.urdf, str) or "<robot" not in self.urdf:
             raise ModelError(f"mechanism {self.name!r}: urdf must be URDF text")
-        tuples = ("closures", "actuated", "torsion_springs", "linear_springs", "points", "stops")
+        tuples = (
+            "closures",
+            "actuated",
+            "torsion_springs",
+            "linear_springs",
+            "points",
+            "stops",
+            "configurations",
+        )
         for attr in tuples:
             object.__setattr__(self, attr, tuple(getattr(self, attr)))
         if not self.closures:
@@ -417,6 +430,28 @@ class Mechanism:
         g = _finite("gravity", self.gravity)
         if g < 0:
             raise ModelError(f"mechanism {self.name!r}: gravity {g} must be >= 0")
+        self._check_configurations(names)
+
+    def _check_configurations(self, points: set[str]) -> None:
+        """Names unique, poses of the output's size (or one angle per motor), arms on
+        named points (contact points: :class:`MechanismModel`, against the URDF)."""
+        self._unique("configuration", [c.name for c in self.configurations])
+        for c in self.configurations:
+            what = f"mechanism {self.name!r}: configuration {c.name!r}"
+            if not isinstance(c, ContactConfiguration):
+                raise ModelError(f"{what} is not a ContactConfiguration")
+            if c.output is not None and len(c.output) != self.output.size:
+                raise ModelError(
+                    f"{what}: output {c.output} must have {self.output.size} values "
+                    f"(a {self.output.kind} output)"
+                )
+            if c.actuated is not None and len(c.actuated) != len(self.actuated):
+                raise ModelError(
+                    f"{what}: actuated {c.actuated} must have one value per motor {self.actuated}"
+                )
+            for v in c.arm or ():
+                if v not in points:
+                    raise ModelError(f"{what}: arm point {v!r} is not a named point")
 
     def _unique(self, what: str, names: list[str]) -> None:
         if len(set(names)) != len(names):
@@ -426,6 +461,15 @@ class Mechanism:
     def mechanism_hash(self) -> str:
         """SHA-256 of the description (URDF and every field), hex."""
         return hashlib.sha256(repr(self).encode() + self.urdf.encode()).hexdigest()
+
+    @property
+    def configuration_names(self) -> tuple[str, ...]:
+        """Names of the impact configurations."""
+        return tuple(c.name for c in self.configurations)
+
+    def configuration(self, name: str) -> ContactConfiguration:
+        """The impact configuration ``name`` (InputError listing the names otherwise)."""
+        return find_configuration(self.configurations, name, f"mechanism {self.name!r}")
 
     @property
     def point_names(self) -> tuple[str, ...]:

@@ -21,6 +21,9 @@ The YAML file holds the five keys of Gepetto's example-parallel-robots
       stops: [{joint: q13, lower: -1.0, upper: 1.0}]
       motor_torque_limit: 3.0
       gravity: 9.81
+      configurations: [{name: platform_up, point: platform, theta_e: 1.5708,
+                        theta_c: 1.5708, output: [0, 0, 0], body_region: head,
+                        speed: 1.0}, ...]  # or actuated: [...]; arm: [B1, C1]
 
 Every key is read and checked: an unknown or missing key, a wrong type, or the
 convention's keys disagreeing with the ``rmin_pin`` ones (frame pairs, ``'3d'`` point
@@ -38,6 +41,11 @@ import yaml
 
 from rmin_pin.errors import ModelError
 from rmin_pin.files import atomic_write_text
+from rmin_pin.mechanism.configurations import (
+    DEFAULT_BODY_REGION,
+    DEFAULT_SPEED,
+    ContactConfiguration,
+)
 from rmin_pin.mechanism.description import (
     Closure,
     Home,
@@ -70,6 +78,18 @@ _KEYS = (
     "stops",
     "motor_torque_limit",
     "gravity",
+    "configurations",
+)
+_CONFIG_KEYS = (
+    "name",
+    "point",
+    "theta_e",
+    "theta_c",
+    "output",
+    "actuated",
+    "body_region",
+    "speed",
+    "arm",
 )
 _REQUIRED = ("format", "name", "urdf", "closures", "actuated", "output", "home")
 
@@ -121,7 +141,22 @@ def _as_dict(m: Mechanism, urdf_name: str) -> dict[str, Any]:
         "stops": [{"joint": s.joint, "lower": s.lower, "upper": s.upper} for s in m.stops],
         "motor_torque_limit": m.motor_torque_limit,
         "gravity": m.gravity,
+        "configurations": [_config_dict(c) for c in m.configurations],
     }
+
+
+def _config_dict(c: ContactConfiguration) -> dict[str, Any]:
+    d: dict[str, Any] = {"name": c.name, "point": c.point, "theta_e": c.theta_e}
+    d["theta_c"] = c.theta_c
+    if c.output is not None:
+        d["output"] = list(c.output)
+    else:
+        assert c.actuated is not None
+        d["actuated"] = list(c.actuated)
+    d.update(body_region=c.body_region, speed=c.speed)
+    if c.arm is not None:
+        d["arm"] = list(c.arm)
+    return d
 
 
 def mechanism_yaml(m: Mechanism, urdf_name: str) -> str:
@@ -283,6 +318,41 @@ def _working_mode(r: _Reader, data) -> WorkingMode:
     return WorkingMode(tuple(rr), tuple(orient))
 
 
+def _configurations(r: _Reader, data) -> tuple[ContactConfiguration, ...]:
+    out = []
+    for k, item in enumerate(r.list("rmin_pin.configurations", data)):
+        w = f"rmin_pin.configurations[{k}]"
+        c = r.mapping(w, item, _CONFIG_KEYS, ("name", "point", "theta_e", "theta_c"))
+        poses = {}
+        for key in ("output", "actuated"):
+            if c.get(key) is not None:
+                poses[key] = tuple(r.number(f"{w}.{key}", v) for v in r.list(f"{w}.{key}", c[key]))
+        arm = None
+        if c.get("arm") is not None:
+            a = r.list(f"{w}.arm", c["arm"])
+            if len(a) != 2:
+                raise r.fail(f"{w}.arm", f"expected two point names, got {a!r}")
+            arm = (r.name(f"{w}.arm", a[0]), r.name(f"{w}.arm", a[1]))
+        try:
+            out.append(
+                ContactConfiguration(
+                    r.name(f"{w}.name", c["name"]),
+                    r.name(f"{w}.point", c["point"]),
+                    r.number(f"{w}.theta_e", c["theta_e"]),
+                    r.number(f"{w}.theta_c", c["theta_c"]),
+                    body_region=r.name(
+                        f"{w}.body_region", c.get("body_region", DEFAULT_BODY_REGION)
+                    ),
+                    speed=r.number(f"{w}.speed", c.get("speed", DEFAULT_SPEED)),
+                    arm=arm,
+                    **poses,
+                )
+            )
+        except ModelError as exc:
+            raise r.fail(w, str(exc)) from None
+    return tuple(out)
+
+
 def parse_mechanism(text: str, urdf: str, source: str = "<yaml>") -> Mechanism:
     """A mechanism from its YAML text and URDF text (checked, see the module docstring)."""
     epr = parse_epr(text, source)
@@ -351,6 +421,7 @@ def parse_mechanism(text: str, urdf: str, source: str = "<yaml>") -> Mechanism:
         stops=tuple(stops),
         motor_torque_limit=r.number("motor_torque_limit", d.get("motor_torque_limit", math.inf)),
         gravity=r.number("gravity", d.get("gravity", 9.81)),
+        configurations=_configurations(r, d.get("configurations", [])),
     )
 
 

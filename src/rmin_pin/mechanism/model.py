@@ -164,6 +164,11 @@ class MechanismModel:
                 )
             k = int(np.flatnonzero(self.passive == v)[0])
             self.stop_rows.append((v, k, stop.lower, stop.upper))
+        for c in mechanism.configurations:  # every contact point resolves on the tree
+            try:
+                self.contact_ref(c.point)
+            except ModelError as exc:
+                raise ModelError(f"configuration {c.name!r}: {exc}") from None
         given = [j for j, _ in mechanism.home.q]
         missing = [j for j in self.joint_names if j not in given]
         if missing:
@@ -255,6 +260,32 @@ class MechanismModel:
             if s > 0:
                 mask[model.joints[s].idx_v] = 1.0
         return PointRef(fid, joint, local, mask)
+
+    def contact_ref(self, name: str) -> PointRef:
+        """A contact point by name: a named point, ``"output"``, a frame of the URDF (its
+        origin) or ``"<frame>@<s>"`` (``s`` metres along the frame's x axis: along a
+        link of the generated trees, from its joint).
+
+        Raises
+        ------
+        ModelError
+            None of these (the message lists the named points).
+        """
+        if name in self.points:
+            return self.points[name]
+        if name == "output":
+            return self.output_point
+        frame, at, dist = name.partition("@")
+        try:
+            s = float(dist) if at else 0.0
+        except ValueError:
+            s = math.nan
+        if math.isfinite(s) and frame != WORLD and self.model.existFrame(frame):
+            return self._point(frame, (s, 0.0), f"point {name!r}")
+        raise ModelError(
+            f"mechanism {self.mechanism.name!r}: no point {name!r}: a named point "
+            f"({', '.join(self.points)}), 'output', a frame or '<frame>@<distance>'"
+        )
 
     def _build_kernel(self) -> None:
         """The fast path (:mod:`rmin_pin.mechanism.planar`): closures, output, centres of
