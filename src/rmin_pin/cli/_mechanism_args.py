@@ -28,7 +28,6 @@ __all__ = [
     "run_mechanism_export",
     "run_mechanism_gsm",
     "run_mechanism_simulate",
-    "run_mechanism_stiffness",
     "run_mechanism_workspace",
     "write_mechanism_files",
 ]
@@ -208,41 +207,6 @@ def run_mechanism_simulate(mm: MechanismModel, args: argparse.Namespace) -> int:
         "max_energy_balance_error_j": float(np.max(np.abs(budget - budget[0]))),
     }
     return write_printed_json(Path(args.out) / "summary.json", summary)
-
-
-def run_mechanism_stiffness(mm: MechanismModel, args: argparse.Namespace) -> int:
-    """``rmin-pin stiffness`` on a mechanism with a point output: Appendix C at ``--p``."""
-    from rmin_pin.mechanism.gsm import inverse_gsm
-    from rmin_pin.mechanism.stiffness import (
-        mechanism_contact_stiffness,
-        mechanism_controller_stiffness,
-    )
-    from rmin_pin.safety.stiffness import proportional_gain
-
-    if mm.mechanism.output.kind != "point":
-        raise InputError(f"{mm.name}: stiffness takes a point output (x, z); this one is a pose")
-    if args.p is None:
-        raise InputError(f"{mm.name}: the Table 4 configurations are R-Min's: give --p X Z")
-    if args.body_file or args.theta is not None:
-        raise InputError("--theta and --body-file (Annex A) apply to the R-Min family only")
-    assert mm.home_equilibrium is not None
-    eq = inverse_gsm(mm, args.p, guess=mm.home_equilibrium)
-    Kp = mechanism_controller_stiffness(mm, eq, proportional_gain())
-    st = mechanism_contact_stiffness(mm, eq, Kp, args.point or "output")
-    w, v = np.linalg.eigh(st.matrix)
-    result = {
-        "mechanism": mm.name,
-        "point": st.point,
-        "position": st.position.tolist(),
-        "Kc": st.matrix.tolist(),
-        "compliance": st.compliance.tolist(),
-        "principal_stiffness": w.tolist(),
-        "principal_directions": v.T.tolist(),
-        "Kp": Kp.tolist(),
-        "motor_torques": eq.motor_torques.tolist(),
-        "stable": bool(eq.stable),
-    }
-    return write_printed_json(Path(args.out) / "stiffness.json", result)
 
 
 def run_mechanism_workspace(mm: MechanismModel, args: argparse.Namespace) -> int:

@@ -9,6 +9,11 @@ ker ``d phi / dq``, a small generalised force moves the mechanism by ``dq = S dt
 by ``dp = Jc S Jc^T df``: the compliance ``C = Jc S Jc^T`` and the stiffness
 ``Kc = C^-1`` (Eqs. C6-C9). The compliance is a physical quantity: it does not
 depend on the tree coordinates, so it equals the family core's in paper coordinates.
+
+For a pose output the body carrying the point also turns: with its planar rate row
+``Jw`` (``w . q'``), a moment ``dM`` turns it by ``Jw S Jw^T dM``; the rotational
+stiffness is ``1 / (Jw S Jw^T)`` [N m/rad] (a pure moment, no force) and the pose
+stiffness ``K3 = ([Jc; Jw] S [Jc; Jw]^T)^-1`` (3 x 3) couples the two.
 """
 
 from __future__ import annotations
@@ -58,7 +63,8 @@ def mechanism_controller_stiffness(
 @dataclass(frozen=True, eq=False)
 class MechanismStiffness:
     """Cartesian stiffness at a point: ``compliance`` C (2 x 2) [m/N], ``matrix`` Kc
-    = C^-1 [N/m], the softness ``S`` (n x n) and the point's Jacobian (2 x n)."""
+    = C^-1 [N/m], the softness ``S`` (n x n) and the point's Jacobian (2 x n); for a
+    pose output ``pose_compliance`` ``[Jc; Jw] S [Jc; Jw]^T`` (3 x 3) [m/N, rad/(N m)]."""
 
     point: str
     position: np.ndarray
@@ -66,6 +72,25 @@ class MechanismStiffness:
     matrix: np.ndarray
     softness: np.ndarray
     contact_jacobian: np.ndarray
+    pose_compliance: np.ndarray | None = None
+
+    @property
+    def rotational(self) -> float | None:
+        """Rotational stiffness ``1 / (Jw S Jw^T)`` of the body carrying the point under
+        a pure moment [N m/rad] (None: not a pose output)."""
+        if self.pose_compliance is None:
+            return None
+        return float(1.0 / self.pose_compliance[2, 2])
+
+    @property
+    def pose_matrix(self) -> np.ndarray | None:
+        """``K3`` = the inverse of the pose compliance (3 x 3) [N/m, N, N m/rad]."""
+        return None if self.pose_compliance is None else np.linalg.inv(self.pose_compliance)
+
+    def principal(self) -> tuple[np.ndarray, np.ndarray]:
+        """Principal stiffnesses (ascending) [N/m] and their unit directions (columns)."""
+        w, v = np.linalg.eigh(self.matrix)
+        return w, v
 
     def along(self, n: np.ndarray) -> float:
         """Stiffness ``1 / (n^T C n)`` along a unit direction [N/m]."""
@@ -76,13 +101,20 @@ class MechanismStiffness:
 def mechanism_contact_stiffness(
     mm: MechanismModel, eq: MechanismEquilibrium, Kp: np.ndarray, point: str = "output"
 ) -> MechanismStiffness:
-    """Stiffness ``Kc = (Jc S Jc^T)^-1`` at a named point or the output point.
+    """Stiffness ``Kc = (Jc S Jc^T)^-1`` at a contact point (a named point,
+    ``"output"``, a frame or ``"<frame>@<s>"``: :meth:`MechanismModel.contact_ref`).
+
+    ``Kp`` is the controller's stiffness on the motors: given, or Eq. (24)'s rule
+    :func:`mechanism_controller_stiffness`.
 
     Raises
     ------
+    ModelError
+        Unknown point (the message lists the named points).
     SingularityError
         ``Z^T H Z`` or the compliance is singular.
     """
+    ref = mm.contact_ref(point)
     pt = eq.point
     if pt is None:
         raise InputError("the equilibrium carries no KKT terms")
@@ -100,13 +132,18 @@ def mechanism_contact_stiffness(
         raise SingularityError(f"{mm.name}: Z^T H Z is singular (eigenvalues {eig})")
     S = Z @ np.linalg.solve(Hr, Z.T)
     mm.kinematics(eq.q)
-    ref = mm.output_point if point == "output" else mm.points.get(point)
-    if ref is None:
-        raise InputError(f"{mm.name} has no point {point!r} ({', '.join(mm.points)})")
     pos, Jc = mm.point_jacobian(ref)
     C = Jc @ S @ Jc.T
     C = 0.5 * (C + C.T)
     c_eig = np.linalg.eigvalsh(C)
     if not c_eig[0] > 1e-9 * max(c_eig[1], 1e-300):
         raise SingularityError(f"{mm.name}: the compliance at {point} vanishes ({c_eig} m/N)")
-    return MechanismStiffness(point, pos, C, np.linalg.inv(C), 0.5 * (S + S.T), Jc)
+    C3 = None
+    if mm.mechanism.output.kind == "pose":
+        J3 = np.vstack([Jc, mm.w * ref.mask])
+        C3 = J3 @ S @ J3.T
+        C3 = 0.5 * (C3 + C3.T)
+        if not C3[2, 2] > 0:
+            raise SingularityError(f"{mm.name}: the body at {point} cannot turn (Jw S Jw^T = 0)")
+    Kc = np.linalg.inv(C)
+    return MechanismStiffness(point, pos, C, 0.5 * (Kc + Kc.T), 0.5 * (S + S.T), Jc, C3)

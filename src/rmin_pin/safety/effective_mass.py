@@ -44,6 +44,7 @@ import numpy as np
 
 from rmin_pin.core.checks import require_design
 from rmin_pin.core.robot import Robot
+from rmin_pin.dynamics.contact_space import MOTOR_MODES, STOP_MODES, mass_along
 from rmin_pin.errors import InputError, SingularityError
 from rmin_pin.safety.stiffness import _reduced_mass_matrix, direction, generalized_coordinates
 from rmin_pin.statics.equilibrium import Equilibrium, inverse_geometrico_static, kernel_basis
@@ -59,9 +60,6 @@ __all__ = [
     "contact_map",
 ]
 
-MOTOR_MODES = ("free", "locked")
-STOP_MODES = ("equilibrium", "free")
-_RIGID = 1e-12  # inverse inertia below this fraction of the largest is "rigid"
 
 
 def generalized_names(robot: Robot) -> tuple[str, ...]:
@@ -135,7 +133,7 @@ class EffectiveMass:
 
     def along(self, n: float | np.ndarray) -> float:
         """m_eff along another direction (angle [rad] or vector) [kg]."""
-        return _mass_along(self.inverse_inertia, direction(n))
+        return mass_along(self.inverse_inertia, direction(n))
 
     def as_dict(self) -> dict:
         return {
@@ -147,14 +145,6 @@ class EffectiveMass:
             "direction": self.direction.tolist(),
             "m_eff": self.mass if math.isfinite(self.mass) else None,
         }
-
-
-def _mass_along(inv_inertia: np.ndarray, u: np.ndarray) -> float:
-    w = float(u @ inv_inertia @ u)
-    scale = float(np.max(np.abs(inv_inertia))) if inv_inertia.size else 0.0
-    if scale == 0.0 or w <= _RIGID * scale:
-        return math.inf
-    return 1.0 / w
 
 
 def effective_mass(
@@ -226,7 +216,7 @@ def effective_mass(
         contact_jacobian=Jf,
         inverse_inertia=inv,
         direction=u,
-        mass=_mass_along(inv, u),
+        mass=mass_along(inv, u),
     )
 
 

@@ -47,6 +47,7 @@ from rmin_pin.core.coordinates import generalized_coordinates as qg_of
 from rmin_pin.core.coordinates import paper_coordinate_names, tree_of_paper_jacobian
 from rmin_pin.core.robot import PointForce, Robot
 from rmin_pin.core.stop import STOP_SIGNS, bumper_terms, stop_geometry
+from rmin_pin.dynamics.contact_space import direction
 from rmin_pin.dynamics.reduced import reduced_dynamics
 from rmin_pin.errors import ConvergenceError, InputError, SingularityError
 from rmin_pin.statics.equilibrium import Equilibrium, fivebar_like_guess, kernel_basis
@@ -172,27 +173,6 @@ def paper_jacobian(robot: Robot, point: str, x: np.ndarray) -> np.ndarray:
 def contact_jacobian(robot: Robot, eq: Equilibrium, point: str) -> np.ndarray:
     """Contact Jacobian Jc = d p_c / d qt (2 x n) of Eq. (C7), qt = [qd; p; qa]."""
     return paper_jacobian(robot, point, eq.x)[:, qt_order(robot)]
-
-
-def direction(n: float | np.ndarray) -> np.ndarray:
-    """Unit vector from an angle theta (from +x, radians) or a 2-vector.
-
-    Raises
-    ------
-    ValueError
-        Non-finite input, zero vector or wrong shape.
-    """
-    a = np.asarray(n, dtype=float)
-    if a.shape == ():
-        if not math.isfinite(float(a)):
-            raise InputError(f"direction angle must be finite, got {n}")
-        return np.array([math.cos(float(a)), math.sin(float(a))])
-    if a.shape != (2,) or not np.all(np.isfinite(a)):
-        raise InputError(f"direction must be an angle or a finite 2-vector, got {n!r}")
-    norm = float(np.hypot(a[0], a[1]))
-    if norm == 0.0:
-        raise InputError("direction vector must be non-zero")
-    return a / norm
 
 
 # ------------------------------------------------------------------ softness
