@@ -295,3 +295,71 @@ def test_bad_inputs_are_named():
         mechanism_effective_mass(mm, eq, "platform", 0.0, motors="held")
     with pytest.raises(InputError, match="speed"):
         assess_mechanism_contact(mm, eq, "platform", 0.0, speed=0.0)
+
+
+# ------------------------------------------------------------------------- CLI
+def test_the_cli_writes_kc_kr_and_m_eff_for_both_mechanisms(tmp_path, capsys):
+    import csv
+
+    from rmin_pin.cli import main
+
+    runs = {
+        "s3": (["--robot", "3rrr", "--point", "platform"], "3rrr", None, "platform"),
+        "st": (["--robot", "rmin_torsion", "--config", "Co", "--point", "O23"],
+               "rmin_torsion", "Co", "O23"),
+    }  # fmt: skip
+    for folder, (argv, name, config, point) in runs.items():
+        out = tmp_path / folder
+        assert main(["stiffness", *argv, "--out", str(out)]) == 0
+        printed = json.loads(capsys.readouterr().out)
+        saved = json.loads((out / "stiffness.json").read_text())
+        assert printed == saved
+        assert (out / "stiffness.png").stat().st_size > 10_000
+        row = next(csv.DictReader((out / "stiffness.csv").open()))
+        assert float(row["kr_N_per_m"]) == pytest.approx(saved["kr"], rel=1e-12)
+        assert float(row["m_eff_kg"]) == pytest.approx(saved["m_eff"], rel=1e-12)
+        mm, eq = _at(name, config)
+        theta = saved["theta_c"]
+        c = assess_mechanism_contact(mm, eq, point, theta)
+        np.testing.assert_allclose(saved["Kc"], c.Kc, rtol=1e-12)
+        assert saved["kr"] == pytest.approx(c.kr, rel=1e-12)
+        assert saved["m_eff"] == pytest.approx(c.m_eff, rel=1e-12)
+    s3 = json.loads((tmp_path / "s3" / "stiffness.json").read_text())
+    assert s3["rotational_stiffness"] > 0 and s3["rotational_m_eff"] > 0
+    # with no configuration, n is the softest direction of Kc: kr is the least stiffness
+    assert s3["kr"] == pytest.approx(min(s3["principal_stiffness"]), rel=1e-12)
+    st = json.loads((tmp_path / "st" / "stiffness.json").read_text())
+    assert st["theta_c"] == pytest.approx(IMPACT_CONFIGURATIONS["Co"].theta_c)
+    assert st["rotational_stiffness"] is None
+
+
+def test_the_cli_takes_a_mechanism_folder_and_its_configuration(tmp_path, capsys):
+    from rmin_pin.cli import main
+
+    assert main(["urdf", "--robot", "3rrr", "--out", str(tmp_path / "m")]) == 0
+    capsys.readouterr()
+    argv = ["stiffness", "--mechanism", str(tmp_path / "m"), "--config", "distal_down",
+            "--body", "belly", "--speed", "0.5", "--out", str(tmp_path / "o")]  # fmt: skip
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["point"] == "distal_1@0.1" and d["body_region"] == "belly"
+    assert d["annex_a"]["iso_ts_15066"]["region"] == "abdomen"
+    assert d["annex_a"]["ifmd"]["speed"] == 0.5
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--robot", "3rrr", "--config", "Co"], "no configuration 'Co'; its configurations: "
+     "platform_up, platform_out, distal_normal, distal_down"),
+    (["--robot", "3rrr", "--p", "0", "0"], "--p takes its pose output X Z PHI"),
+    (["--robot", "rmin_torsion", "--controller-stiffness", "1", "2"], "takes 4 finite values"),
+    (["--robot", "rmin_torsion", "--point", "knee"], "no point 'knee'"),
+    (["--robot", "rmin", "--body", "head"], "--body: for a mechanism"),
+    (["--robot", "rmin", "--p", "0", "-0.4", "0"], "--p takes the end-effector position X Z"),
+    (["--robot", "rmin", "--config", "Cx"], "unknown impact configuration 'Cx'"),
+])  # fmt: skip
+def test_the_cli_names_bad_input_in_one_line(argv, message, capsys, tmp_path):
+    from rmin_pin.cli import EXIT_INPUT, main
+
+    assert main(["stiffness", *argv, "--out", str(tmp_path)]) == EXIT_INPUT
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err

@@ -30,6 +30,7 @@ from rmin_pin.dynamics.contact_space import MOTOR_MODES, STOP_MODES, direction, 
 from rmin_pin.errors import InputError
 from rmin_pin.mechanism.dynamics import (
     MechanismCoordinates,
+    MechanismDynamics,
     independent_coordinates,
     mechanism_reduced_dynamics,
 )
@@ -99,6 +100,7 @@ def mechanism_effective_mass(
     motors: str = "free",
     stop: str = "equilibrium",
     coordinates: MechanismCoordinates | None = None,
+    dynamics: MechanismDynamics | None = None,
 ) -> MechanismEffectiveMass:
     """``m_eff = 1 / (n^T Jg M^-1 Jg^T n)`` at a contact point (module docstring).
 
@@ -116,6 +118,8 @@ def mechanism_effective_mass(
     coordinates : MechanismCoordinates, optional
         ``qg`` (default :func:`independent_coordinates` at home); the result does not
         depend on the choice.
+    dynamics : MechanismDynamics, optional
+        The reduced model at ``eq.q`` if already evaluated (a map over many points).
 
     Raises
     ------
@@ -130,9 +134,12 @@ def mechanism_effective_mass(
         raise InputError(f"the equilibrium is of {eq.mechanism!r}, not of {mm.name!r}")
     u = direction(n)
     ref = mm.contact_ref(point)
-    coords = coordinates or independent_coordinates(mm, mm.home_q)
+    if dynamics is not None:
+        coords, dyn = dynamics.coordinates, dynamics
+    else:
+        coords = coordinates or independent_coordinates(mm, mm.home_q)
+        dyn = mechanism_reduced_dynamics(mm, coords, eq.q, np.zeros(coords.generalized.size))
     ng = coords.generalized.size
-    dyn = mechanism_reduced_dynamics(mm, coords, eq.q, np.zeros(ng))
     mm.kinematics(eq.q)
     _, Jc = mm.point_jacobian(ref)
     rows = [Jc]

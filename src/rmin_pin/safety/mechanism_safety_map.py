@@ -9,8 +9,9 @@ joints ``B1``... and elbows ``C1``... of the 3-RRR):
 
 - m_eff in the worst direction: the largest eigenvalue of ``Lambda = (Jg M^-1 Jg^T)^-1``,
   ``M`` the reduced mass matrix of Eq. (19) and ``Jg = Jc S``
-  (:func:`rmin_pin.mechanism.dynamics.mechanism_reduced_dynamics`), motors free; the
-  impact direction u is that eigenvector (worst-direction maps only);
+  (:func:`rmin_pin.mechanism.effective_mass.mechanism_effective_mass`), motors free, a
+  joint on a stop locked; the impact direction u is that eigenvector (worst-direction
+  maps only);
 - kr along u (:func:`rmin_pin.mechanism.stiffness.mechanism_contact_stiffness` with the
   controller's ``Kp`` of Eq. 24);
 - Annex A per body region and the clamping bound ``|tau_0 + F Ja^T u| <= limit``
@@ -27,6 +28,7 @@ import numpy as np
 
 from rmin_pin.errors import ConvergenceError, InputError, NoEquilibriumError, SingularityError
 from rmin_pin.mechanism.dynamics import independent_coordinates, mechanism_reduced_dynamics
+from rmin_pin.mechanism.effective_mass import mechanism_effective_mass
 from rmin_pin.mechanism.gsm import MechanismEquilibrium, inverse_gsm
 from rmin_pin.mechanism.model import MechanismModel
 from rmin_pin.mechanism.stiffness import (
@@ -137,13 +139,11 @@ def mechanism_safety_map(
         Kp = mechanism_controller_stiffness(mm, eq, kp, coords)
         mm.kinematics(eq.q)
         for k, name in enumerate(points):
-            ref = mm.output_point if name == "output" else mm.points[name]
-            _, Jc = mm.point_jacobian(ref)
-            Jg = Jc @ dyn.S
-            inv = Jg @ np.linalg.solve(dyn.M, Jg.T)
-            w, V = np.linalg.eigh(0.5 * (inv + inv.T))
-            u = V[:, 0]  # a rigid direction (w[0] ~ 0: e.g. along a proximal link) is inf
-            m_eff[k, i, j] = 1.0 / w[0] if w[0] > 1e-12 * max(w[-1], 1e-300) else math.inf
+            em = mechanism_effective_mass(mm, eq, name, 0.0, dynamics=dyn)
+            masses, V = em.principal()
+            u = V[:, 1]  # a rigid direction (e.g. along a proximal link) is inf
+            m_eff[k, i, j] = masses[1]
+            Jg = mm.point_jacobian(mm.contact_ref(name))[1] @ dyn.S
             try:
                 kr[k, i, j] = mechanism_contact_stiffness(mm, eq, Kp, name).along(u)
             except SingularityError:
