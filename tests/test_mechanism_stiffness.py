@@ -363,3 +363,21 @@ def test_the_cli_names_bad_input_in_one_line(argv, message, capsys, tmp_path):
     assert main(["stiffness", *argv, "--out", str(tmp_path)]) == EXIT_INPUT
     err = capsys.readouterr().err.strip()
     assert message in err and "\n" not in err
+
+
+def test_the_safety_map_takes_a_point_along_a_link():
+    from rmin_pin.safety.mechanism_safety_map import mechanism_safety_map
+
+    mm = load_mechanism("3rrr")
+    sm = mechanism_safety_map(mm, ("distal_1@0.1",), ("hand",), resolution=0.04)
+    cells = np.argwhere(np.isfinite(sm.m_eff[0]))
+    assert cells.size
+    # the worst-direction m_eff of a cell: the largest principal effective mass there
+    from rmin_pin.mechanism.gsm import inverse_gsm
+
+    i, j = min(cells.tolist(), key=lambda c: math.hypot(sm.x[c[1]], sm.z[c[0]]))
+    eq = inverse_gsm(mm, [sm.x[j], sm.z[i], 0.0], guess=mm.home_equilibrium)
+    em = mechanism_effective_mass(mm, eq, "distal_1@0.1", 0.0)
+    assert sm.m_eff[0, i, j] == pytest.approx(em.principal()[0][1], rel=1e-8)
+    with pytest.raises(InputError, match="no point elbow"):
+        mechanism_safety_map(mm, ("elbow",), ("hand",), resolution=0.04)

@@ -4,8 +4,8 @@ The same per-cell quantities as :mod:`rmin_pin.safety.safety_map`, on the generi
 layer: the grid and the cells of :func:`rmin_pin.mechanism.workspace.mechanism_workspace`
 (torque-limited, orientation slice ``phi`` for a pose output), each OK cell's
 equilibrium solved again by continuation from its neighbour (``inverse_gsm``), and at
-each contact point (``"output"`` or a named point of ``mm.points``, e.g. the platform
-joints ``B1``... and elbows ``C1``... of the 3-RRR):
+each contact point (``"output"``, a named point of ``mm.points``, e.g. the platform
+joints ``B1``... and elbows ``C1``... of the 3-RRR, a frame or ``"<frame>@<s>"``):
 
 - m_eff in the worst direction: the largest eigenvalue of ``Lambda = (Jg M^-1 Jg^T)^-1``,
   ``M`` the reduced mass matrix of Eq. (19) and ``Jg = Jc S``
@@ -26,7 +26,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from rmin_pin.errors import ConvergenceError, InputError, NoEquilibriumError, SingularityError
+from rmin_pin.errors import (
+    ConvergenceError,
+    InputError,
+    ModelError,
+    NoEquilibriumError,
+    SingularityError,
+)
 from rmin_pin.mechanism.dynamics import independent_coordinates, mechanism_reduced_dynamics
 from rmin_pin.mechanism.effective_mass import mechanism_effective_mass
 from rmin_pin.mechanism.gsm import MechanismEquilibrium, inverse_gsm
@@ -46,6 +52,14 @@ from rmin_pin.safety.safety_map import (
 from rmin_pin.safety.stiffness import proportional_gain
 
 __all__ = ["mechanism_safety_map", "mechanism_cell_equilibria"]
+
+
+def _resolves(mm: MechanismModel, point: str) -> bool:
+    try:
+        mm.contact_ref(point)
+    except ModelError:
+        return False
+    return True
 
 
 def _target(mm: MechanismModel, x: float, z: float, phi: float) -> np.ndarray:
@@ -119,10 +133,11 @@ def mechanism_safety_map(
     if not (math.isfinite(speed) and speed > 0):
         raise InputError(f"speed must be finite and > 0 m/s, got {speed}")
     points = tuple(points)
-    unknown = [p for p in points if p != "output" and p not in mm.points]
+    unknown = [p for p in points if not _resolves(mm, p)]
     if unknown or not points:
         raise InputError(f"{mm.name} has no point {', '.join(unknown) or '(none given)'}; "
-                         f"its points are output, {', '.join(mm.points)}")  # fmt: skip
+                         f"its points are output, {', '.join(mm.points)}, a frame or "
+                         "'<frame>@<distance>'")  # fmt: skip
     regions = resolve_bodies(bodies, body_set, body_file)
     assert mm.home_equilibrium is not None
     ws = mechanism_workspace(mm, mm.home_equilibrium, resolution, orientation, torque_limit)
