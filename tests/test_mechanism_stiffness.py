@@ -99,15 +99,18 @@ class Tree:
         return np.vstack([self.jac(a)[:2] - self.jac(b)[:2] for a, b in self.closures])
 
 
-def _impulse_response(tree: Tree, q, rows: np.ndarray, locked: bool) -> np.ndarray:
+def _impulse_response(tree: Tree, q, rows: np.ndarray, locked: bool, held=()) -> np.ndarray:
     """Velocity change of ``rows @ v`` after a unit impulse along each row: the KKT of
-    ``M dv = rows^T P + J^T lam``, ``J dv = 0`` (and ``dqa = 0`` when locked)."""
+    ``M dv = rows^T P + J^T lam``, ``J dv = 0`` (and ``dqa = 0`` when locked, ``dq_j = 0``
+    for the joints ``held``)."""
     tree.update(q)
     M = pin.crba(tree.model, tree.data, q)
     M = np.triu(M) + np.triu(M, 1).T
     J = tree.closure_jacobian()
-    if locked:
-        J = np.vstack([J, np.eye(M.shape[0])[tree.actuated]])
+    fixed = list(tree.actuated) if locked else []
+    fixed += [tree.model.joints[tree.model.getJointId(j)].idx_v for j in held]
+    if fixed:
+        J = np.vstack([J, np.eye(M.shape[0])[fixed]])
     n, m = M.shape[0], J.shape[0]
     K = np.block([[M, J.T], [J, np.zeros((m, m))]])
     rhs = np.vstack([rows.T, np.zeros((m, rows.shape[0]))])
@@ -211,6 +214,29 @@ def test_contact_stiffness_against_the_deflected_equilibrium(name, config, point
         assert st.pose_compliance is not None and st.rotational is not None
         assert np.max(np.abs(C - st.pose_compliance)) < 1e-7 * np.max(np.abs(st.pose_compliance))
         assert st.rotational == pytest.approx(1.0 / C[2, 2], rel=1e-7)
+
+
+def test_a_joint_on_its_stop_stays_locked_in_the_impact():
+    import dataclasses
+
+    from rmin_pin.mechanism.builtins import rmin_torsion
+    from rmin_pin.mechanism.description import JointStop
+
+    base = rmin_torsion()
+    m = dataclasses.replace(base, stops=(JointStop("q23", -0.08, 1.0),))  # q23 = -0.10 free
+    mm = load_mechanism(m)
+    eq = configuration_equilibrium(mm, m.configuration("Co"))
+    assert [s[:2] for s in eq.stops] == [("q23", "lower")]
+    tree = Tree(mm, "O23")
+    tree.update(eq.q)
+    rows = tree.jac(tree.contact)[:2]
+    n = np.array([math.cos(-math.pi / 4), math.sin(-math.pi / 4)])
+    for stop, held in (("equilibrium", ("q23",)), ("free", ())):
+        response = _impulse_response(tree, eq.q, rows, False, held)
+        em = mechanism_effective_mass(mm, eq, "O23", n, stop=stop)
+        assert em.mass == pytest.approx(1.0 / (n @ response @ n), rel=1e-10)
+    locked = mechanism_effective_mass(mm, eq, "O23", n).mass
+    assert locked > mechanism_effective_mass(mm, eq, "O23", n, stop="free").mass
 
 
 def test_a_given_controller_stiffness_is_the_one_used():

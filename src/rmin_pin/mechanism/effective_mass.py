@@ -159,7 +159,7 @@ def mechanism_effective_mass(
         inv = 0.5 * (inv + inv.T)
     else:
         Jf, inv = np.zeros((Jg.shape[0], 0)), np.zeros((Jg.shape[0], Jg.shape[0]))
-    names = tuple(coords.names[i] for i in free) if not stopped else coords.names
+    names = tuple(coords.names[i] for i in free)
     return MechanismEffectiveMass(
         mechanism=mm.name,
         point=point,

@@ -35,6 +35,7 @@ from rmin_pin.mechanism.stiffness import (
     mechanism_contact_stiffness,
     mechanism_controller_stiffness,
 )
+from rmin_pin.safety.assessment import SETS
 from rmin_pin.safety.iso15066 import (
     BodyRegion,
     TransientContact,
@@ -51,9 +52,6 @@ __all__ = [
     "configuration_equilibrium",
     "region_in_sets",
 ]
-
-SETS = ("iso_ts_15066", "ifmd")  #: body-region sets of data/body_regions.json
-
 
 #: Units of :meth:`MechanismContact.as_dict` (SI; angles in radians, ``_deg`` in degrees).
 _UNITS = {
