@@ -61,7 +61,6 @@ __all__ = [
 ]
 
 
-
 def generalized_names(robot: Robot) -> tuple[str, ...]:
     """Names of qg (Eqs. 17-19): ``(q11, q21, q12, q22)`` or ``(q11, q21)``."""
     return ("q11", "q21", "q12", "q22") if robot.underactuated else ("q11", "q21")
