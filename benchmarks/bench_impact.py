@@ -26,7 +26,7 @@ import tempfile
 import time
 from dataclasses import replace
 
-from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
 
 CASES = [(r, c) for r in ("rmin", "fivebar") for c in ("Co", "Cp", "So", "Sp")]
 BASELINE = dict(plant="reduced", contact="reference", dt_free=2.5e-4, dt_contact=1e-4)
@@ -71,7 +71,7 @@ def main() -> None:
     mn, mb = statistics.median(new_t), statistics.median(base_t)
     print(f"median per scenario: {mn:.3f} s (baseline {mb:.3f} s, x{mb / mn:.1f}); target 0.3 s")
     if args.campaign:
-        from rmin_pin.impact.campaign import PAPER_SPEEDS, paper_scenarios, run_campaign
+        from rmin_pin.impact.studies.campaign import PAPER_SPEEDS, paper_scenarios, run_campaign
 
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()

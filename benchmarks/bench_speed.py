@@ -49,8 +49,8 @@ def _impact(config: str, mujoco_anchor: bool) -> dict:
     import numpy as np
 
     from rmin_pin.dynamics.constrained import ConstrainedTree
-    from rmin_pin.impact.plants import TreePlant
-    from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+    from rmin_pin.impact.scenario.plants import TreePlant
+    from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
 
     s = ImpactScenario("rmin", config, "head", 1.0)
     if not mujoco_anchor:

@@ -266,7 +266,7 @@ MY_DESIGN = [
         "lower the force at P."
     ),
     new_code_cell(
-        "from rmin_pin.impact.scenario import ImpactScenario, simulate_impacts\n"
+        "from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impacts\n"
         "from rmin_pin.viz.plots_impact import plot_force_profile\n"
         "robots = {'R-Min': 'rmin', 'mine': mine.params, 'five-bar': 'fivebar'}\n"
         "runs = {(k, c): ImpactScenario(robot=r, config=c, body='head', speed=1.0, t_after=0.05,\n"

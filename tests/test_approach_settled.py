@@ -7,17 +7,17 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-import rmin_pin.impact.setting as setting
-from rmin_pin.impact.approach import (
+import rmin_pin.impact.scenario.setting as setting
+from rmin_pin.impact.scenario.approach import (
     _controller,
     _reference,
     approach_line,
     initial_qg,
     settle_controller,
 )
-from rmin_pin.impact.loop import closed_loop
-from rmin_pin.impact.robot_model import RobotModelOptions
-from rmin_pin.impact.scenario import ImpactScenario, ImpactSetup, simulate_impact
+from rmin_pin.impact.scenario.loop import closed_loop
+from rmin_pin.impact.scenario.robot_model import RobotModelOptions
+from rmin_pin.impact.scenario.run import ImpactScenario, ImpactSetup, simulate_impact
 
 
 def _peak(s: ImpactScenario, start: str, monkeypatch) -> float:
@@ -75,7 +75,7 @@ def test_fivebar_settled_start_is_the_former_rest(monkeypatch):
 def test_speeds_of_one_configuration_share_the_line_nodes():
     """simulate_impacts continues the approach line's nodes from one speed to the next:
     the peaks are those of separate runs to the interpolation's accuracy."""
-    from rmin_pin.impact.scenario import simulate_impacts
+    from rmin_pin.impact.scenario.run import simulate_impacts
 
     sc = [ImpactScenario("rmin", "Sp", "head", v) for v in (1.0, 2.0)]
     shared = simulate_impacts(sc)

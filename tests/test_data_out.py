@@ -12,7 +12,7 @@ import rmin_pin
 from rmin_pin.core.robot import PointForce
 from rmin_pin.dynamics import lagrange
 from rmin_pin.files import load_record, load_series, save_csv, save_record, series_columns
-from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
 from rmin_pin.safety.stiffness import contact_stiffness
 from rmin_pin.statics.equilibrium import Equilibrium
 from rmin_pin.statics.kinematostatics import kinemato_static

@@ -239,7 +239,7 @@ def test_non_real_inputs_are_refused(bad):
 
 
 def test_impact_scenarios_and_results_carry_the_design_hash():
-    from rmin_pin.impact.scenario import ImpactScenario
+    from rmin_pin.impact.scenario.run import ImpactScenario
 
     stiff = rmin_pin.design_of("rmin", {"spring.stiffness": 150.0})
     for robot in (stiff, rmin_pin.load(stiff)):

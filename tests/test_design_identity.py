@@ -183,7 +183,7 @@ def test_the_new_user_path_carries_the_design_name_everywhere(tmp_path, capsys):
     assert err.startswith(f"{name}: impact replay")
     assert f"<title>rmin_pin: {name}</title>" in page.read_text()
     # the impact figure of the same scenario: titled with the design's name
-    from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+    from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
 
     res = simulate_impact(ImpactScenario(read_design(design), "Co", "head", 1.0))
     title = _titles(plot_force_profile(res))

@@ -54,7 +54,7 @@ def coarse_map(edited):
 
 
 def test_impact_figure_is_titled_with_the_designs_name(edited, tmp_path):
-    from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+    from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
     from rmin_pin.viz.plots_impact import plot_force_profile
 
     result = simulate_impact(ImpactScenario(robot=edited, config="Co", body="head", speed=1.0))

@@ -1,4 +1,4 @@
-"""Tests of the pad laws of issue 18 (rmin_pin.impact.foam_laws) against closed forms
+"""Tests of the pad laws of issue 18 (rmin_pin.impact.contact.foam_laws) against closed forms
 and independent quadratures, and of their use in the two contact evaluations."""
 
 from __future__ import annotations
@@ -11,10 +11,15 @@ from scipy.integrate import quad
 
 import rmin_pin
 from rmin_pin.dynamics.reduced import reduced_model, sample_working_mode_states
-from rmin_pin.impact.capsules import LinkGeometry
-from rmin_pin.impact.contact import FoamContact, ReferenceContact
-from rmin_pin.impact.foam import Face, Segments, displaced_area, displaced_volume, foam_contact
-from rmin_pin.impact.foam_laws import (
+from rmin_pin.impact.contact.capsules import LinkGeometry
+from rmin_pin.impact.contact.foam import (
+    Face,
+    Segments,
+    displaced_area,
+    displaced_volume,
+    foam_contact,
+)
+from rmin_pin.impact.contact.foam_laws import (
     contact_width,
     kelvin_voigt_pressure,
     law_area,
@@ -22,7 +27,8 @@ from rmin_pin.impact.foam_laws import (
     law_pressure,
     law_volume,
 )
-from rmin_pin.impact.ifmd import Foam, ifmd_setting
+from rmin_pin.impact.contact.ifmd import Foam, ifmd_setting
+from rmin_pin.impact.contact.model import FoamContact, ReferenceContact
 
 R, LF = 0.01, 0.007  # [m] distal tube radius, head pad thickness
 

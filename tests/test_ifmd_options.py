@@ -1,6 +1,6 @@
-"""Tests of the IFMD options of issue 18 (rmin_pin.impact.impactor: guide friction,
+"""Tests of the IFMD options of issue 18 (rmin_pin.impact.contact.impactor: guide friction,
 sensor in series, spring preload) against closed forms, of their registry
-(rmin_pin.impact.contact_options) and of the defaults reproducing today's forces."""
+(rmin_pin.impact.scenario.contact_options) and of the defaults reproducing today's forces."""
 
 from __future__ import annotations
 
@@ -9,17 +9,17 @@ import math
 import numpy as np
 import pytest
 
-from rmin_pin.impact.contact_options import CONTACT_OPTIONS
-from rmin_pin.impact.ifmd import ifmd_setting
-from rmin_pin.impact.impactor import (
+from rmin_pin.impact.contact.ifmd import ifmd_setting
+from rmin_pin.impact.contact.impactor import (
     impactor_acceleration,
     impactor_energy,
     sensor_force,
     stop_projection,
 )
-from rmin_pin.impact.loop import rk4
-from rmin_pin.impact.model_options import apply_option
-from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+from rmin_pin.impact.scenario.contact_options import CONTACT_OPTIONS
+from rmin_pin.impact.scenario.loop import rk4
+from rmin_pin.impact.scenario.model_options import apply_option
+from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
 
 
 def _free_run(ifmd, y0, foam_force, t_end, h=1e-5):

@@ -1,4 +1,4 @@
-"""Tests of rmin_pin.impact.ifmd and rmin_pin.impact.scenario (Sec. 5.1.2-5.3)."""
+"""Tests of rmin_pin.impact.contact.ifmd and rmin_pin.impact.scenario.run (Sec. 5.1.2-5.3)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ import rmin_pin
 from rmin_pin import inverse_geometrico_static
 from rmin_pin.dynamics import lagrange
 from rmin_pin.errors import ImpactSetupError, WorkspaceError
-from rmin_pin.impact.capsules import LinkGeometry
-from rmin_pin.impact.foam import (
+from rmin_pin.impact.contact.capsules import LinkGeometry
+from rmin_pin.impact.contact.foam import (
     Face,
     Segments,
     displaced_area,
@@ -22,9 +22,9 @@ from rmin_pin.impact.foam import (
     foam_contact,
     silhouette,
 )
-from rmin_pin.impact.ifmd import ifmd_setting, sensor_signal, shore_a_to_young_modulus
-from rmin_pin.impact.rigid import rigid_impact
-from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+from rmin_pin.impact.contact.ifmd import ifmd_setting, sensor_signal, shore_a_to_young_modulus
+from rmin_pin.impact.contact.rigid import rigid_impact
+from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
 from rmin_pin.robots.configurations import ImpactConfiguration
 
 # ------------------------------------------------------------------ foam law
@@ -316,7 +316,7 @@ def test_contact_elsewhere_than_intended_is_rejected_with_location():
 
 
 def test_regression_through_origin_recovers_a_line_and_its_error():
-    from rmin_pin.impact.analysis import regression_through_origin
+    from rmin_pin.impact.studies.analysis import regression_through_origin
 
     v = np.array([0.5, 1.0, 1.5])
     exact = regression_through_origin(v, 300.0 * v)
@@ -326,7 +326,7 @@ def test_regression_through_origin_recovers_a_line_and_its_error():
 
 
 def test_campaign_is_resumable(tmp_path):
-    from rmin_pin.impact.campaign import run_campaign
+    from rmin_pin.impact.studies.campaign import run_campaign
 
     s = [ImpactScenario("fivebar", "Cp", "head", 1.0, t_after=0.03)]
     first = run_campaign(tmp_path, s, processes=1, progress=False)

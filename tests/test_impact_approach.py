@@ -11,7 +11,7 @@ import rmin_pin
 from rmin_pin.control.line_reference import LineStatics, line_motor_reference
 from rmin_pin.control.trajectory import CartesianLine, CartesianTrajectory, motor_reference
 from rmin_pin.errors import WorkspaceError
-from rmin_pin.impact.approach import ApproachLaw, approach_line, approach_trajectory
+from rmin_pin.impact.scenario.approach import ApproachLaw, approach_line, approach_trajectory
 from rmin_pin.robots.configurations import impact_configuration
 
 

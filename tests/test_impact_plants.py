@@ -13,12 +13,12 @@ import rmin_pin
 from rmin_pin.dynamics.constrained import ConstrainedTree
 from rmin_pin.dynamics.reduced import reduced_model, sample_working_mode_states
 from rmin_pin.errors import ClosureError, SingularityError
-from rmin_pin.impact.capsules import LinkGeometry
-from rmin_pin.impact.contact import FoamContact, ReferenceContact
-from rmin_pin.impact.foam import Face
-from rmin_pin.impact.ifmd import ifmd_setting
-from rmin_pin.impact.permissible import permissible_speed
-from rmin_pin.impact.scenario import ImpactScenario, simulate_impact, simulate_impacts
+from rmin_pin.impact.contact.capsules import LinkGeometry
+from rmin_pin.impact.contact.foam import Face
+from rmin_pin.impact.contact.ifmd import ifmd_setting
+from rmin_pin.impact.contact.model import FoamContact, ReferenceContact
+from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact, simulate_impacts
+from rmin_pin.impact.studies.permissible import permissible_speed
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,7 +26,9 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_impact_modules_are_small():
     """One job per module: none of rmin_pin.impact over 600 lines."""
     folder = ROOT / "src/rmin_pin/impact"
-    sizes = {p.name: len(p.read_text().splitlines()) for p in folder.glob("*.py")}
+    sizes = {
+        str(p.relative_to(folder)): len(p.read_text().splitlines()) for p in folder.rglob("*.py")
+    }
     assert max(sizes.values()) <= 600, sizes
 
 
@@ -49,8 +51,8 @@ def test_constrained_tree_matches_reduced_model(name):
 @pytest.mark.parametrize(("name", "point", "body"), [("rmin", "O23", "head"),
                                                    ("fivebar", "P", "belly")])  # fmt: skip
 def test_fast_contact_equals_reference_contact(name, point, body):
-    """Broad phase + strip grid with end-point forces (rmin_pin.impact.strip_grid) =
-    capsule Jacobians and the strip-by-strip law of rmin_pin.impact.foam (random
+    """Broad phase + strip grid with end-point forces (rmin_pin.impact.contact.strip_grid) =
+    capsule Jacobians and the strip-by-strip law of rmin_pin.impact.contact.foam (random
     states; one or several capsules loaded, depths beyond the tube radius)."""
     robot = rmin_pin.load(name)
     geo = LinkGeometry(robot)

@@ -11,7 +11,10 @@ The checks:
 (c) no module over 600 lines, except ``dynamics/lagrange.py``;
 (d) no import up the layer order :data:`LAYERS` (module level, lazy or type only); the
     top-level ``rmin_pin/__init__.py`` is the facade: it may import anything, and it
-    sits above every layer (importing it depends on the whole package).
+    sits above every layer (importing it depends on the whole package);
+(e) inside a subpackage split into rooms (:data:`SUBLAYERS`, e.g. ``impact``: contact <-
+    scenario <- studies), no import up the rooms' order (any kind); the subpackage's own
+    ``__init__.py`` is its facade and sits above its rooms.
 
 The checker is tested on small synthetic trees (``test_checker_*``); the real tree is
 checked by ``test_package_*``.
@@ -46,6 +49,8 @@ LAYERS = (
     "report",
     "cli",
 )
+#: Rooms of a subpackage, in order: a module may import its own room and the ones before.
+SUBLAYERS = {"impact": ("contact", "scenario", "studies")}
 MAX_LINES = 600
 LONG_MODULES = frozenset({f"{PACKAGE}.dynamics.lagrange"})  #: exempt from MAX_LINES
 
@@ -323,7 +328,42 @@ def upward_imports(modules: dict[str, Module]) -> list[str]:
     return failures
 
 
-CHECKS = (import_cycles, private_imports, long_modules, upward_imports)
+def sublayer_rank(module: str, order: tuple[str, ...]) -> int | None:
+    """Position of a module's room (``rmin_pin.impact.scenario.run`` -> ``scenario``) in
+    ``order``; the subpackage's facade (``rmin_pin.impact``) is above all its rooms."""
+    parts = module.split(".")
+    if len(parts) == 2:
+        return len(order)
+    return order.index(parts[2]) if parts[2] in order else None
+
+
+def inner_upward_imports(
+    modules: dict[str, Module], sublayers: dict[str, tuple[str, ...]] = SUBLAYERS
+) -> list[str]:
+    """(e) Imports up the rooms of a subpackage (any kind), and modules in no room."""
+    failures = []
+    for m in modules.values():
+        sub = subpackage(m.name)
+        if sub not in sublayers or m.name == f"{PACKAGE}.{sub}":
+            continue  # not split into rooms, or the subpackage's facade
+        order = sublayers[sub]
+        rank = sublayer_rank(m.name, order)
+        if rank is None:
+            failures.append(f"{m.name}: not in a room of {sub} {order}")
+            continue
+        for imp in m.imports:
+            if subpackage(imp.target) != sub:
+                continue
+            target_rank = sublayer_rank(imp.target, order)
+            if target_rank is not None and target_rank > rank:
+                above = f"the {sub} facade" if target_rank == len(order) else order[target_rank]
+                failures.append(
+                    f"upward import inside {sub}: {imp.describe()}: {order[rank]} is below {above}"
+                )
+    return failures
+
+
+CHECKS = (import_cycles, private_imports, long_modules, upward_imports, inner_upward_imports)
 
 
 # ------------------------------------------------------------ checker on synthetic trees
@@ -507,6 +547,52 @@ def test_checker_finds_an_upward_import(tmp_path):
     ]
 
 
+def test_checker_passes_rooms_imported_downwards(tmp_path):
+    tree = synthetic(
+        tmp_path,
+        {
+            **CLEAN,
+            "impact/__init__.py": "from rmin_pin.impact.studies.campaign import run\n",
+            "impact/contact/foam.py": "from rmin_pin.impact.contact import ifmd\n",
+            "impact/contact/ifmd.py": "from rmin_pin.errors import ModelError\n",
+            "impact/scenario/run.py": "from rmin_pin.impact.contact.foam import law\n",
+            "impact/studies/campaign.py": (
+                "from rmin_pin.impact.scenario import run\n"
+                "def f():\n    from rmin_pin.impact.contact import ifmd\n"
+            ),
+        },
+    )
+    assert inner_upward_imports(tree) == []
+    assert upward_imports(tree) == []
+
+
+def test_checker_finds_an_upward_import_between_rooms(tmp_path):
+    tree = synthetic(
+        tmp_path,
+        {
+            **CLEAN,
+            "impact/contact/foam.py": "from rmin_pin.impact.scenario.run import simulate\n",
+            "impact/scenario/run.py": (
+                "from typing import TYPE_CHECKING\n"
+                "if TYPE_CHECKING:\n    from rmin_pin.impact.studies import campaign\n"
+                "def f():\n    from rmin_pin.impact import simulate\n"
+            ),
+            "impact/studies/campaign.py": "from rmin_pin.impact.contact import foam\n",
+            "impact/loose.py": "",
+        },
+    )
+    order = SUBLAYERS["impact"]
+    assert sorted(inner_upward_imports(tree)) == [
+        f"rmin_pin.impact.loose: not in a room of impact {order}",
+        "upward import inside impact: rmin_pin.impact.contact.foam imports "
+        "rmin_pin.impact.scenario.run.simulate (line 1): contact is below scenario",
+        "upward import inside impact: rmin_pin.impact.scenario.run imports "
+        "rmin_pin.impact.simulate (line 5, lazy): scenario is below the impact facade",
+        "upward import inside impact: rmin_pin.impact.scenario.run imports "
+        "rmin_pin.impact.studies.campaign (line 3, TYPE_CHECKING): scenario is below studies",
+    ]
+
+
 # --------------------------------------------------------------------------- real tree
 @pytest.fixture(scope="module")
 def package() -> dict[str, Module]:
@@ -536,4 +622,12 @@ def test_package_modules_are_at_most_600_lines(package):
 
 def test_package_imports_only_down_the_layers(package):
     failures = upward_imports(package)
+    assert not failures, "\n".join(failures)
+
+
+def test_package_imports_only_down_the_rooms(package):
+    assert set(SUBLAYERS) <= set(LAYERS)
+    for sub, order in SUBLAYERS.items():  # every room is a folder of the subpackage
+        assert all((SRC / PACKAGE / sub / room / "__init__.py").is_file() for room in order)
+    failures = inner_upward_imports(package)
     assert not failures, "\n".join(failures)

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from rmin_pin.impact.model_options import ModelOption, apply_option
-from rmin_pin.impact.setting import ImpactScenario
+from rmin_pin.impact.scenario.model_options import ModelOption, apply_option
+from rmin_pin.impact.scenario.setting import ImpactScenario
 
 
 def test_ifmd_option_goes_to_the_overrides_and_reaches_the_ifmd():

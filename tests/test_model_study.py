@@ -10,21 +10,21 @@ import matplotlib.pyplot as plt
 import pytest
 
 from rmin_pin.cli import main
-from rmin_pin.impact.model_options import ModelOption, apply_option
-from rmin_pin.impact.model_study import (
+from rmin_pin.impact.scenario.model_options import ModelOption, apply_option
+from rmin_pin.impact.scenario.run import simulate_impact
+from rmin_pin.impact.scenario.setting import ImpactScenario
+from rmin_pin.impact.studies.model_study import (
     MODEL_OPTIONS,
     UnknownOptionError,
     run_model_study,
     select_options,
     study_plan,
 )
-from rmin_pin.impact.model_study_table import (
+from rmin_pin.impact.studies.model_study_table import (
     RunRow,
     ratio_table,
     tornado_table,
 )
-from rmin_pin.impact.scenario import simulate_impact
-from rmin_pin.impact.setting import ImpactScenario
 
 GRID = {"bodies": ("head",), "configs": ("Co",), "speeds": (1.0,)}
 OPTION = "foam_relation"  # ("gent", "qi"): "gent" is the default model's run
@@ -223,8 +223,12 @@ def test_combination_settings_set_every_choice_and_nothing_else():
     defaults; an unknown option name is refused."""
     import dataclasses
 
-    from rmin_pin.impact.model_combination import PHYSICAL, ModelCombination, combination_settings
-    from rmin_pin.impact.model_study import UnknownOptionError
+    from rmin_pin.impact.studies.model_combination import (
+        PHYSICAL,
+        ModelCombination,
+        combination_settings,
+    )
+    from rmin_pin.impact.studies.model_study import UnknownOptionError
 
     settings = combination_settings(PHYSICAL)
     s = ImpactScenario(**settings)

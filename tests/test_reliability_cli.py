@@ -35,7 +35,7 @@ from rmin_pin.errors import (
     ParameterError,
     WorkspaceError,
 )
-from rmin_pin.impact.pool import MAX_PROCESSES
+from rmin_pin.impact.studies.pool import MAX_PROCESSES
 
 
 def _one_error(capsys, command: str) -> str:
@@ -166,7 +166,7 @@ def test_impact_study_unknown_robot_is_refused_before_any_run(tmp_path, capsys):
     out = tmp_path / "IS"
     assert main(["impact-study", "--robots", "nope", "--out", str(out)]) == EXIT_INPUT
     assert "nope" in _one_error(capsys, "impact-study")
-    from rmin_pin.impact.model_study import run_model_study
+    from rmin_pin.impact.studies.model_study import run_model_study
 
     with pytest.raises(ModelError, match="unknown robot 'nope'"):
         run_model_study(out, (), robots=("nope",), configs=("Co",), bodies=("head",),
@@ -343,7 +343,7 @@ def test_argparse_errors_are_one_line_without_usage(capsys):
 
 
 def test_motor_saturation_and_impact_setup_are_domain_failures(tmp_path, capsys, monkeypatch):
-    import rmin_pin.impact.scenario as scenario
+    import rmin_pin.impact.scenario.run as scenario
 
     for exc in (MotorSaturationError("the motors saturate at t = 0.1 s"),
                 ImpactSetupError("the contact happens at link_12")):  # fmt: skip
@@ -396,7 +396,7 @@ def test_a_gentler_ramp_outside_the_workspace_is_said_once(rmin, monkeypatch):
     (...)' once per ramp tried."""
     from types import SimpleNamespace
 
-    import rmin_pin.impact.approach as approach
+    import rmin_pin.impact.scenario.approach as approach
     from rmin_pin.robots.configurations import impact_configuration
 
     calls = []
@@ -467,7 +467,7 @@ def test_one_default_per_quantity_in_the_cli_and_the_library():
     from rmin_pin.explore.search import search
     from rmin_pin.explore.stop_study import stop_study
     from rmin_pin.explore.sweep import explore
-    from rmin_pin.impact.setting import ImpactScenario
+    from rmin_pin.impact.scenario.setting import ImpactScenario
     from rmin_pin.statics.workspace import compute_workspace
 
     def lib(f, name):

@@ -37,9 +37,9 @@ from rmin_pin.explore.settings import EvaluationSettings
 from rmin_pin.explore.stop_study import stop_study
 from rmin_pin.explore.sweep import study_of
 from rmin_pin.files import LOCK_NAME, OutputError, directory_lock
-from rmin_pin.impact.campaign import run_campaign
-from rmin_pin.impact.records import read_record, write_record
-from rmin_pin.impact.scenario import ImpactScenario
+from rmin_pin.impact.scenario.run import ImpactScenario
+from rmin_pin.impact.studies.campaign import run_campaign
+from rmin_pin.impact.studies.records import read_record, write_record
 from rmin_pin.stored import digest
 
 GRID = ["spring.stiffness=100,150"]
@@ -339,7 +339,7 @@ def test_finding4_the_campaign_baseline_is_the_fivebar_by_hash():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from rmin_pin.impact.analysis import analyse, markdown_summary
+    from rmin_pin.impact.studies.analysis import analyse, markdown_summary
     from rmin_pin.viz.plots_impact import fig11_configurations, plot_profiles
 
     five = rmin_pin.design_of("fivebar").design_hash
@@ -367,7 +367,7 @@ def test_finding4_the_campaign_baseline_is_the_fivebar_by_hash():
 def test_finding4_annex_a_needs_the_design_not_its_name():
     """The Annex A estimate of a design that is not a built-in is that of its design
     (given by hash), never of a built-in of the same name; without it, a clear error."""
-    from rmin_pin.impact.analysis import analyse
+    from rmin_pin.impact.studies.analysis import analyse
 
     mine = rmin_pin.design_of("rmin", {"spring.stiffness": 150.0})
     rec = _campaign_record(mine.name, mine.design_hash, 150.0, body="leg")
@@ -471,7 +471,7 @@ def test_finding8_an_explore_record_of_another_version_is_recomputed(
 def test_finding8_impact_study_records_are_verified_and_versioned(tmp_path, monkeypatch):
     """``impact-study`` stores its runs through the campaign's records: an edited run or
     a run of another model version is named and recomputed, the tables unchanged."""
-    from rmin_pin.impact.model_study import run_model_study
+    from rmin_pin.impact.studies.model_study import run_model_study
 
     grid = {"robots": ("rmin",), "bodies": ("head",), "configs": ("Co",), "speeds": (1.0,)}
     first = run_model_study(tmp_path, (), processes=1, progress=False, **grid)

@@ -202,7 +202,7 @@ def test_a_saved_stopped_equilibrium_loads(tmp_path):
 # -------------------------------------------- issue 26, finding 7: replays check data
 @pytest.fixture(scope="module")
 def impact_dir(tmp_path_factory):
-    from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+    from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
 
     out = tmp_path_factory.mktemp("impact")
     simulate_impact(ImpactScenario("fivebar", "Sp", "head", 1.0)).save(out / "impact")

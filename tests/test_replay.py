@@ -14,8 +14,8 @@ from rmin_pin.control.trajectory import motor_reference, reference_move
 from rmin_pin.dynamics.simulate import simulate
 from rmin_pin.dynamics.states import free_equilibrium
 from rmin_pin.errors import DesignMismatchError
-from rmin_pin.impact.saved import SavedImpact
-from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
+from rmin_pin.impact.scenario.saved import SavedImpact
 from rmin_pin.viz.replay import ReplayFileError, load_replay, replay_frames, show_replay
 from rmin_pin.viz.viewer import RobotViewer
 

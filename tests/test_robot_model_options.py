@@ -17,12 +17,12 @@ from rmin_pin.control.trajectory import motor_reference, reference_move
 from rmin_pin.dynamics.friction import PassiveFriction
 from rmin_pin.dynamics.reduced import reduced_model
 from rmin_pin.dynamics.simulate import simulate
-from rmin_pin.impact.link_compliance import pinned_beam_stiffness, tube_second_moment
-from rmin_pin.impact.loop import rk4
-from rmin_pin.impact.model_options import apply_option
-from rmin_pin.impact.plants import ReducedPlant, TorqueLag, TreePlant
-from rmin_pin.impact.robot_model import ROBOT_OPTIONS, EncoderQuantizer, RobotModelOptions
-from rmin_pin.impact.scenario import ImpactScenario, simulate_impacts
+from rmin_pin.impact.contact.link_compliance import pinned_beam_stiffness, tube_second_moment
+from rmin_pin.impact.scenario.loop import rk4
+from rmin_pin.impact.scenario.model_options import apply_option
+from rmin_pin.impact.scenario.plants import ReducedPlant, TorqueLag, TreePlant
+from rmin_pin.impact.scenario.robot_model import ROBOT_OPTIONS, EncoderQuantizer, RobotModelOptions
+from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impacts
 
 
 @pytest.fixture(scope="module")

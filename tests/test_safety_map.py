@@ -11,8 +11,8 @@ import pytest
 
 import rmin_pin
 from rmin_pin.core.robot import PointForce
-from rmin_pin.impact.permissible import permissible_speed
-from rmin_pin.impact.scenario import ImpactScenario
+from rmin_pin.impact.scenario.run import ImpactScenario
+from rmin_pin.impact.studies.permissible import permissible_speed
 from rmin_pin.robots.configurations import ImpactConfiguration
 from rmin_pin.safety.assessment import assess_contact
 from rmin_pin.safety.safety_map import clamping_force, safety_map

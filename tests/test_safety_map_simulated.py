@@ -11,7 +11,7 @@ import warnings
 import pandas as pd
 import pytest
 
-from rmin_pin.impact import safety_map_checks as smc
+from rmin_pin.impact.studies import safety_map_checks as smc
 from rmin_pin.safety.safety_map import safety_map
 from rmin_pin.statics.workspace import compute_workspace
 

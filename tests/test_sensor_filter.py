@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.signal import butter, sosfiltfilt
 
-from rmin_pin.impact.sensor_filter import SENSOR_SOS, butterworth_sos, zero_phase_filter
+from rmin_pin.impact.contact.sensor_filter import SENSOR_SOS, butterworth_sos, zero_phase_filter
 
 
 @pytest.mark.parametrize("order", [2, 4, 6])
@@ -46,7 +46,7 @@ def test_bad_filters_and_short_signals_are_refused():
 def test_an_impact_process_does_not_import_scipy_signal():
     code = (
         "import sys\n"
-        "from rmin_pin.impact.scenario import ImpactScenario, simulate_impact\n"
+        "from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact\n"
         "r = simulate_impact(ImpactScenario('rmin', 'Cp', 'head', 1.0))\n"
         "assert r.peak_force > 0\n"
         "print('scipy.signal' in sys.modules)\n"

@@ -332,8 +332,8 @@ def test_impacts_with_a_stop_raise_the_force_at_o23_and_not_at_p():
     10 deg locks the distal arm, so the head force at O23 (Co) rises towards the
     five-bar's, while at P (Cp) it does not rise (the preload already held the arm
     straight there)."""
-    from rmin_pin.impact.scenario import simulate_impacts
-    from rmin_pin.impact.setting import ImpactScenario
+    from rmin_pin.impact.scenario.run import simulate_impacts
+    from rmin_pin.impact.scenario.setting import ImpactScenario
 
     stopped = rmin_pin.load("rmin", **{"stop.angle_deg": 10.0}).params
     robots = ("rmin", stopped, "fivebar")

@@ -121,7 +121,7 @@ def test_quasi_static_sensitivity_locks_the_stopped_joints(angle_deg):
 
 def _approach_acceleration(robot, t):
     from rmin_pin.control.line_reference import line_motor_reference
-    from rmin_pin.impact.approach import approach_line, approach_trajectory
+    from rmin_pin.impact.scenario.approach import approach_line, approach_trajectory
     from rmin_pin.robots.configurations import impact_configuration
 
     config = impact_configuration("Co")

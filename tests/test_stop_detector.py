@@ -25,9 +25,9 @@ from rmin_pin.control.trajectory import (
     QuinticLaw,
     motor_reference,
 )
-from rmin_pin.impact.approach import SPEED_TARGET
-from rmin_pin.impact.scenario import ImpactSetup, simulate_impact
-from rmin_pin.impact.setting import ImpactScenario
+from rmin_pin.impact.scenario.approach import SPEED_TARGET
+from rmin_pin.impact.scenario.run import ImpactSetup, simulate_impact
+from rmin_pin.impact.scenario.setting import ImpactScenario
 from rmin_pin.statics.equilibrium import inverse_geometrico_static
 
 CO = np.array([0.0, -0.48])  # [m], Co of Table 4

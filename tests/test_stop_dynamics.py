@@ -15,7 +15,7 @@ from rmin_pin.dynamics import lagrange
 from rmin_pin.dynamics.constrained import ConstrainedTree
 from rmin_pin.dynamics.model import reduced_model
 from rmin_pin.dynamics.simulate import simulate
-from rmin_pin.impact.plants import ReducedPlant, TreePlant
+from rmin_pin.impact.scenario.plants import ReducedPlant, TreePlant
 from rmin_pin.robots.parameters import RIGID_STOP_STIFFNESS
 from rmin_pin.statics.equilibrium import forward_geometrico_static, inverse_geometrico_static
 from rmin_pin.viz.overlays import STOP_ACTIVE_COLOR, STOP_IDLE_COLOR, stop_parts

@@ -22,9 +22,9 @@ from rmin_pin.core.loading import load
 from rmin_pin.dynamics.constrained import ConstrainedTree
 from rmin_pin.explore.stop_peer import apparent_mass, two_mass_force
 from rmin_pin.explore.stop_study import stop_design
-from rmin_pin.impact.ifmd import ifmd_setting
-from rmin_pin.impact.mujoco_peer import mujoco_impact
-from rmin_pin.impact.scenario import ImpactScenario, ImpactSetup, impact_run
+from rmin_pin.impact.contact.ifmd import ifmd_setting
+from rmin_pin.impact.scenario.mujoco_peer import mujoco_impact
+from rmin_pin.impact.scenario.run import ImpactScenario, ImpactSetup, impact_run
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 from rmin_pin.robots.mjcf import Keyframe, mjcf_string, stop_tendon_name
 from rmin_pin.safety.effective_mass import effective_mass

@@ -1,5 +1,5 @@
 """The compiled strip kernel (issue 27) against the numpy form of the same law and the
-per-strip reference of rmin_pin.impact.foam (independent evaluations of Sec. 5.1.2)."""
+per-strip reference of rmin_pin.impact.contact.foam (independent evaluations of Sec. 5.1.2)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from rmin_pin.impact.foam import Face, Segments, strip_loads
-from rmin_pin.impact.ifmd import ifmd_setting
-from rmin_pin.impact.strip_grid import Capsule, GridLoads, StripGrid, grid_loads
+from rmin_pin.impact.contact.foam import Face, Segments, strip_loads
+from rmin_pin.impact.contact.ifmd import ifmd_setting
+from rmin_pin.impact.contact.strip_grid import Capsule, GridLoads, StripGrid, grid_loads
 
 
 def _random_capsules(rng, face: Face, k: int) -> list[Capsule]:
@@ -93,8 +93,8 @@ def test_compiled_contact_equals_the_python_contact(name, point, body):
     FoamContact in Python and numpy (compiled=False), every output."""
     import rmin_pin
     from rmin_pin.dynamics.reduced import reduced_model, sample_working_mode_states
-    from rmin_pin.impact.capsules import LinkGeometry
-    from rmin_pin.impact.contact import FoamContact
+    from rmin_pin.impact.contact.capsules import LinkGeometry
+    from rmin_pin.impact.contact.model import FoamContact
 
     robot = rmin_pin.load(name)
     geo = LinkGeometry(robot)
@@ -141,6 +141,6 @@ def test_import_rmin_pin_does_not_import_numba():
     import subprocess
     import sys
 
-    code = "import sys, rmin_pin, rmin_pin.impact.scenario; print('numba' in sys.modules)"
+    code = "import sys, rmin_pin, rmin_pin.impact.scenario.run; print('numba' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -160,7 +160,7 @@ def tip_centroid(png) -> np.ndarray:
 def test_impact_replay_frames_show_the_motion(tmp_path):
     """The exported page of an impact replay, shown at two times of its animation (the
     JavaScript API the time slider drives): the tips are where P is at those frames."""
-    from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+    from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
     from rmin_pin.viz.replay import load_replay, show_replay
 
     res = simulate_impact(ImpactScenario("fivebar", "Sp", "head", 1.0))

@@ -18,9 +18,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-
-from rmin_pin.impact.mujoco_peer import mujoco_impact  # noqa: E402
 from stop_diagnosis import run as _package  # noqa: E402  (beside this file)
+
+from rmin_pin.impact.scenario.mujoco_peer import mujoco_impact  # noqa: E402
 
 HERE = Path(__file__).parent
 ANGLES = (None, 10.0, 20.0, 30.0)

@@ -22,14 +22,14 @@ import pinocchio as pin
 import rmin_pin.robots.parameters as parameters
 from rmin_pin.explore.stop_peer import two_mass_force
 from rmin_pin.explore.stop_study import stop_design
-from rmin_pin.impact import approach as approach_module
-from rmin_pin.impact import scenario as sc
-from rmin_pin.impact.contact import contact_model
-from rmin_pin.impact.foam import Segments, foam_contact
-from rmin_pin.impact.ifmd import sensor_signal
-from rmin_pin.impact.impactor import sensor_force
-from rmin_pin.impact.loop import closed_loop, restart_index
-from rmin_pin.impact.setting import ImpactScenario
+from rmin_pin.impact.contact.foam import Segments, foam_contact
+from rmin_pin.impact.contact.ifmd import sensor_signal
+from rmin_pin.impact.contact.impactor import sensor_force
+from rmin_pin.impact.contact.model import contact_model
+from rmin_pin.impact.scenario.loop import closed_loop, restart_index
+from rmin_pin.impact.scenario import approach as approach_module
+from rmin_pin.impact.scenario import run as sc
+from rmin_pin.impact.scenario.setting import ImpactScenario
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 
 ANGLES = (None, 0.0, 10.0, 20.0, 30.0)
@@ -188,7 +188,7 @@ def main() -> None:
     s = ImpactScenario(robot="fivebar", config=head_on, body="head")
     print(f"   five-bar head-on {sc.simulate_impact(s).peak_force:.1f} N")
     print("== foam friction (MuJoCo, the package's stop law), head at Cp")
-    from rmin_pin.impact.mujoco_peer import mujoco_impact
+    from rmin_pin.impact.scenario.mujoco_peer import mujoco_impact
 
     for angle in (None, 20.0, 30.0, "fivebar"):
         robot = "fivebar" if angle == "fivebar" else stop_design("rmin", angle)

@@ -50,8 +50,8 @@ from rmin_pin.errors import (
 )
 from rmin_pin.explore.evaluation import evaluate
 from rmin_pin.explore.sweep import explore
-from rmin_pin.impact.campaign import analyse, run_campaign
-from rmin_pin.impact.scenario import ImpactResult, ImpactScenario, simulate_impact
+from rmin_pin.impact.scenario.run import ImpactResult, ImpactScenario, simulate_impact
+from rmin_pin.impact.studies.campaign import analyse, run_campaign
 from rmin_pin.mechanism.api import (
     compute_workspace,
     forward_geometrico_static,

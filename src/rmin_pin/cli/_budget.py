@@ -5,7 +5,7 @@ A command that would build more than :data:`MAX_CELLS` workspace cells in one ma
 simulation, or draw a figure above :data:`MAX_DPI`, refuses with one line naming its
 estimate and the bound (:class:`rmin_pin.errors.WorkBoundError`, exit code 2), unless
 ``--force`` is given. Worker counts are integers in ``[1, MAX_PROCESSES]``
-(:data:`rmin_pin.impact.pool.MAX_PROCESSES`, four per core).
+(:data:`rmin_pin.impact.studies.pool.MAX_PROCESSES`, four per core).
 
 The estimates come from the arguments and the design only (no grid is allocated, no
 simulation started): cells from :func:`rmin_pin.statics.workspace.grid_shape`, steps
@@ -66,7 +66,7 @@ def add_force_argument(p: argparse.ArgumentParser) -> None:
 
 def workers(text: str) -> int:
     """argparse type of a worker count: an integer in ``[1, MAX_PROCESSES]``."""
-    from rmin_pin.impact.pool import MAX_PROCESSES
+    from rmin_pin.impact.studies.pool import MAX_PROCESSES
 
     try:
         n = int(text)
@@ -153,9 +153,9 @@ def check_steps(what: str, steps: float, force: bool, hint: str) -> float:
 def impact_steps(scenario) -> float:
     """Integration steps of one impact (an :class:`rmin_pin.impact.ImpactScenario`): the
     approach (rest, ramp up to the speed, cruise to ``p(tc)``;
-    :func:`rmin_pin.impact.approach.approach_trajectory`) at ``dt_free`` and the contact
+    :func:`rmin_pin.impact.scenario.approach.approach_trajectory`) at ``dt_free`` and the contact
     phase at ``dt_contact``, from the settings alone."""
-    from rmin_pin.impact.approach import approach_trajectory
+    from rmin_pin.impact.scenario.approach import approach_trajectory
 
     s = scenario
     if not math.isfinite(s.speed * s.speed):

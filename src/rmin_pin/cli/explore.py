@@ -13,7 +13,7 @@ from rmin_pin.cli._budget import workers as _workers
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
 from rmin_pin.cli._figure_args import add_figure_arguments
 from rmin_pin.errors import InputError, extra
-from rmin_pin.impact.pool import MAX_PROCESSES
+from rmin_pin.impact.studies.pool import MAX_PROCESSES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -112,7 +112,7 @@ def _check_work(args: argparse.Namespace, base) -> None:
     from rmin_pin.explore.grid import design_grid, parse_vary
     from rmin_pin.explore.settings import resolve_metrics
     from rmin_pin.explore.sweep import reference_designs
-    from rmin_pin.impact.setting import ImpactScenario
+    from rmin_pin.impact.scenario.setting import ImpactScenario
 
     metrics = resolve_metrics(args.metrics)
     references = reference_designs() if args.references else []

@@ -10,7 +10,7 @@ from pathlib import Path
 from rmin_pin.cli._budget import add_force_argument, check_impacts
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
 from rmin_pin.cli._figure_args import add_figure_arguments
-from rmin_pin.impact.ifmd import BODY_PARTS
+from rmin_pin.impact.contact.ifmd import BODY_PARTS
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 from rmin_pin.robots.embedded import save_result
 
@@ -73,7 +73,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
-    from rmin_pin.impact.scenario import ImpactScenario, simulate_impact
+    from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
     from rmin_pin.viz.plots_impact import plot_force_profile
 
     overrides = []
@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         overrides.append(("foam_relation", args.shore_relation))
     model: dict = {}
     if args.model == "physical":
-        from rmin_pin.impact.model_combination import PHYSICAL, combination_settings
+        from rmin_pin.impact.studies.model_combination import PHYSICAL, combination_settings
 
         model = combination_settings(PHYSICAL)
         overrides = [*model.pop("ifmd_overrides", ()), *overrides]

@@ -8,8 +8,8 @@ import argparse
 from pathlib import Path
 
 from rmin_pin.cli._budget import add_force_argument, check_impacts, workers
-from rmin_pin.impact.ifmd import BODY_PARTS
-from rmin_pin.impact.pool import MAX_PROCESSES
+from rmin_pin.impact.contact.ifmd import BODY_PARTS
+from rmin_pin.impact.studies.pool import MAX_PROCESSES
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 from rmin_pin.robots.registry import ROBOT_NAMES
 
@@ -51,7 +51,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="recompute the runs stored as failed")
     p.add_argument("--no-combination", action="store_true",
                    help="skip the run of the combination judged most physical "
-                   "(rmin_pin.impact.model_combination.PHYSICAL) into OUT/combination_physical")
+                   "(rmin_pin.impact.studies.model_combination.PHYSICAL) into "
+                   "OUT/combination_physical")
     p.add_argument("--no-figures", action="store_true")
     p.add_argument("--no-progress", action="store_true")
     add_force_argument(p)
@@ -68,8 +69,8 @@ def _list_options(options) -> None:
 def run(args: argparse.Namespace) -> int:
     import sys
 
-    from rmin_pin.impact.model_study import run_model_study, select_options, study_plan
-    from rmin_pin.impact.pool import check_processes
+    from rmin_pin.impact.studies.model_study import run_model_study, select_options, study_plan
+    from rmin_pin.impact.studies.pool import check_processes
 
     check_processes(args.processes, "--processes")
     if not args.no_combination:  # its table needs pandas: say so before the runs
@@ -117,9 +118,9 @@ def _combination(args: argparse.Namespace, study, grid: dict) -> None:
         import pandas as pd
 
     from rmin_pin.files import atomic_write_text
-    from rmin_pin.impact.model_combination import PHYSICAL, combination_settings
-    from rmin_pin.impact.model_study import run_model_study
-    from rmin_pin.impact.model_study_table import DEFAULT
+    from rmin_pin.impact.studies.model_combination import PHYSICAL, combination_settings
+    from rmin_pin.impact.studies.model_study import run_model_study
+    from rmin_pin.impact.studies.model_study_table import DEFAULT
 
     combined = run_model_study(args.out / f"combination_{PHYSICAL.name}", (),
                                processes=args.processes, progress=not args.no_progress,

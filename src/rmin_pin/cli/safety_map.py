@@ -199,8 +199,8 @@ def _simulated_estimate(args, robots, maps) -> list:
     an impact above the bound of steps) without ``--force``."""
     from dataclasses import replace
 
-    from rmin_pin.impact.safety_map_checks import simulated_cells
-    from rmin_pin.impact.scenario import ImpactScenario
+    from rmin_pin.impact.scenario.run import ImpactScenario
+    from rmin_pin.impact.studies.safety_map_checks import simulated_cells
 
     cells = [
         simulated_cells(sm, args.simulate_every, r) for r, sm in zip(robots, maps, strict=True)
@@ -224,7 +224,7 @@ def _simulated_maps(args, robots, maps, out: Path) -> dict:
     import matplotlib.pyplot as plt
 
     from rmin_pin.explore.cluster import dask_client
-    from rmin_pin.impact.safety_map_checks import simulated_map
+    from rmin_pin.impact.studies.safety_map_checks import simulated_map
     from rmin_pin.safety.safety_map_table import write_table
     from rmin_pin.viz.plots_safety_map import plot_simulated_over_annex_a
 
@@ -307,7 +307,7 @@ def run(args: argparse.Namespace) -> int:
     plt.close(plot_permissible_speed(maps, comp, out / "permissible_speed.png"))
     result: dict = {"maps": summaries, "comparison": comp_summary}
     if args.simulate_checks:
-        from rmin_pin.impact.safety_map_checks import simulate_checks
+        from rmin_pin.impact.studies.safety_map_checks import simulate_checks
 
         checks = {}
         for robot, sm in zip(robots, maps, strict=True):

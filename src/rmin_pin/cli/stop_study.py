@@ -65,7 +65,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _check_work(args: argparse.Namespace, base) -> None:
     """Refuse a study above the bounds of :mod:`rmin_pin.cli._budget` before it starts:
     one workspace map per angle, the base's and the five-bar's; the impacts' steps."""
-    from rmin_pin.impact.setting import ImpactScenario
+    from rmin_pin.impact.scenario.setting import ImpactScenario
     from rmin_pin.robots.registry import robot_parameters
 
     designs = [base] * (len(args.angles) + 1)

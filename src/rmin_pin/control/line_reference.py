@@ -13,7 +13,7 @@ and ``X''`` its central difference along ``e`` (step
 along the line, shared by every law on it, plus the two ends of each trajectory) and
 interpolates them with quintic Hermite polynomials in ``u`` (C2, exact at the nodes);
 :func:`line_motor_reference` samples a trajectory on the line from it. The approach to
-the IFMD (:mod:`rmin_pin.impact.approach`) follows one line at several commanded speeds
+the IFMD (:mod:`rmin_pin.impact.scenario.approach`) follows one line at several commanded speeds
 and ramps: the calibration passes share the nodes instead of solving every time
 sample again. The samples agree with ``motor_reference``'s to about 1e-10 rad
 (``tests/test_trajectory.py``).

@@ -80,7 +80,7 @@ def dask_client(
         finally:
             client.close()
         return
-    from rmin_pin.impact.pool import check_processes
+    from rmin_pin.impact.studies.pool import check_processes
 
     if n_workers is None:
         n_workers = os.cpu_count() or 1

@@ -26,10 +26,10 @@ from rmin_pin.explore.settings import (
     EE_CONFIGURATIONS,
     LIMITED_BODIES,
 )
-from rmin_pin.impact.ifmd import ifmd_setting
-from rmin_pin.impact.permissible import permissible_speed
-from rmin_pin.impact.result import ImpactResult
-from rmin_pin.impact.scenario import ImpactScenario, simulate_impacts
+from rmin_pin.impact.contact.ifmd import ifmd_setting
+from rmin_pin.impact.scenario.result import ImpactResult
+from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impacts
+from rmin_pin.impact.studies.permissible import permissible_speed
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS, contact_point
 from rmin_pin.robots.parameters import RobotParameters
 from rmin_pin.safety.effective_mass import effective_mass
@@ -172,7 +172,7 @@ def impact_runs(
 ) -> dict[tuple[str, str], tuple[ImpactResult | None, str | None]]:
     """Impacts of ``design`` for ``(configuration, body)`` pairs at ``speed``:
     ``{pair: (result, None)}`` or ``{pair: (None, reason)}``. The bodies of one
-    configuration share their approach (:func:`rmin_pin.impact.scenario.simulate_impacts`,
+    configuration share their approach (:func:`rmin_pin.impact.scenario.run.simulate_impacts`,
     which fills ``approaches`` if given).
     """
     scenarios = [ImpactScenario(robot=design, config=c, body=b, speed=speed) for c, b in pairs]
@@ -234,7 +234,7 @@ def permissible_metric(robot: Robot, record: dict, raw: dict, speed: float, spee
 
     Per configuration: the end-effector speed ``ve_max`` at which the simulated peak
     force equals the IFMD threshold, found by bracketing and bisection on simulated
-    impacts (:func:`rmin_pin.impact.permissible.permissible_speed`, the one
+    impacts (:func:`rmin_pin.impact.studies.permissible.permissible_speed`, the one
     implementation the campaign and the report use), seeded with the impacts already
     simulated at ``speed`` and ``speeds``; the contact-point speed ``vi_max`` there;
     Annex A's ``vi_max = F / sqrt(mu kh)`` with the design's m_eff and the IFMD's mp

@@ -2,16 +2,16 @@
 
 For one design and the head at Co and Cp (1 m/s by default), :func:`peer_record` runs
 
-* the package's impact (:func:`rmin_pin.impact.scenario.impact_run`);
+* the package's impact (:func:`rmin_pin.impact.scenario.run.impact_run`);
 * the same impact in MuJoCo from the same contact state, with the same IFMD and
-  controller (:func:`rmin_pin.impact.mujoco_peer.mujoco_impact`): the robot's
+  controller (:func:`rmin_pin.impact.scenario.mujoco_peer.mujoco_impact`): the robot's
   dynamics, closures and stop are MuJoCo's;
 * the two-mass check of Annex A: the robot's apparent mass at the intended point
   along the IFMD axis at the contact state, ``m = 1 / (n^T J M^-1 J^T n)`` of the
   closed loop (motors free; the stopped joints free, since the push at P folds the
   arms away from the stop, and locked where they rest on it at contact), hitting the
   IFMD as a rigid tube across the face at the normal speed of contact
-  (:func:`rmin_pin.impact.rigid.rigid_impact`), a point contact on the axis;
+  (:func:`rmin_pin.impact.contact.rigid.rigid_impact`), a point contact on the axis;
 * where the foam actually loads the robot: the centre of pressure at the peak, its
   distance from the intended point, and the link that carries it.
 
@@ -29,10 +29,10 @@ import numpy as np
 from rmin_pin.core.stop import stop_geometry
 from rmin_pin.errors import RMinError
 from rmin_pin.explore.metrics import error_reason, finite_or_none
-from rmin_pin.impact.ifmd import sensor_signal
-from rmin_pin.impact.result import ImpactResult
-from rmin_pin.impact.rigid import rigid_impact
-from rmin_pin.impact.scenario import ImpactScenario, ImpactSetup, impact_run
+from rmin_pin.impact.contact.ifmd import sensor_signal
+from rmin_pin.impact.contact.rigid import rigid_impact
+from rmin_pin.impact.scenario.result import ImpactResult
+from rmin_pin.impact.scenario.run import ImpactScenario, ImpactSetup, impact_run
 from rmin_pin.robots.parameters import RobotParameters
 
 __all__ = [
@@ -122,7 +122,7 @@ def _cell(setup: ImpactSetup, approach, res, scenario: ImpactScenario, mujoco: b
         out[f"m_eff_{mode}_kg"] = finite_or_none(m) if ok else None
         out[f"two_mass_{mode}_N"] = two_mass_force(m, vn, ifmd) if ok else None
     if mujoco:
-        from rmin_pin.impact.mujoco_peer import mujoco_impact
+        from rmin_pin.impact.scenario.mujoco_peer import mujoco_impact
 
         mj = mujoco_impact(scenario, setup, approach)
         out["mujoco_N"] = mj.peak_force

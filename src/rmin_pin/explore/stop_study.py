@@ -16,7 +16,7 @@ study computes
   of the impact at that place (:data:`IMPACT_STOP`: free at P, where the push folds
   the arms away from the stop, locked at O23), both states kept in the record;
 * optionally (``impacts=True``) the peak IFMD forces of Sec. 5.2 (head, leg, belly) at
-  Cp/Sp and Co/So through :func:`rmin_pin.impact.scenario.simulate_impacts`, the stop
+  Cp/Sp and Co/So through :func:`rmin_pin.impact.scenario.run.simulate_impacts`, the stop
   acting during the impact (:mod:`rmin_pin.dynamics.stop`: a rigid stop is a stiff
   bumper of ``RIGID_STOP_STIFFNESS`` with the design's restitution, in and out of
   contact as the impact goes); the record says so with
@@ -86,7 +86,7 @@ DEFAULT_ANGLES = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)  #: theta_s [deg] of t
 #: O23 presses the arm onto it, so m_eff there keeps them locked.
 IMPACT_STOP = {"P": "free", "distal": "equilibrium"}
 
-#: The impact plants (``rmin_pin.impact.plants``) model the stop (its torque on q13,
+#: The impact plants (``rmin_pin.impact.scenario.plants``) model the stop (its torque on q13,
 #: q23, :mod:`rmin_pin.dynamics.stop`): the impact columns are physical.
 IMPACT_PLANT_MODELS_STOP = True
 

@@ -24,7 +24,7 @@ MuJoCo's MJCF can say what a URDF cannot, so one file holds the whole robot:
   while the joint is off the stop, ``-k (L_i - theta_s)`` past it), the energy
   ``U_b`` of the statics. MJCF has no Hunt-Crossley damping: the bumper's
   dissipation (``stop.restitution``) is left to the simulation, e.g. an applied
-  torque (:mod:`rmin_pin.impact.mujoco_peer`);
+  torque (:mod:`rmin_pin.impact.scenario.mujoco_peer`);
 * optional keyframes (e.g. an equilibrium and the motor torques holding it), since a
   MuJoCo model starts at ``qpos0 = 0`` where the loops are open.
 

@@ -1,6 +1,6 @@
 """Figures of the impact experiments (Figs. 11, 13, 14, 15, 16) from campaign records.
 
-Every function takes the JSON records of :mod:`rmin_pin.impact.campaign` (or
+Every function takes the JSON records of :mod:`rmin_pin.impact.studies.campaign` (or
 ``ImpactResult.summary()``), returns the matplotlib ``Figure`` and, given ``path``, saves
 it as PNG (:mod:`rmin_pin.viz.plots_common`).
 """
@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from rmin_pin.impact.analysis import regression_through_origin
+from rmin_pin.impact.studies.analysis import regression_through_origin
 from rmin_pin.robots.registry import ROBOT_NAMES, reference_hashes
 from rmin_pin.viz.plots_common import robot_label, save_figure
 
@@ -197,7 +197,7 @@ def fig16_preload(records, path=None, speed=1.0) -> Figure:
 
 def _stick(ax, robot, q, color, lw):
     """The robot at tree configuration ``q`` (links and preload rod)."""
-    from rmin_pin.impact.capsules import LinkGeometry
+    from rmin_pin.impact.contact.capsules import LinkGeometry
 
     q = np.asarray(q)
     for leg in LinkGeometry(robot).joint_points(q):

@@ -1,4 +1,4 @@
-"""Tornado figures of the model-form study (:mod:`rmin_pin.impact.model_study`).
+"""Tornado figures of the model-form study (:mod:`rmin_pin.impact.studies.model_study`).
 
 One figure per impact configuration of Table 4, a panel per body part (columns) and
 speed ``ve(tc)`` (rows). In each panel every option of the study is a bar from the
@@ -17,8 +17,8 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 from matplotlib.figure import Figure
 
-from rmin_pin.impact.model_study import ModelStudy
-from rmin_pin.impact.model_study_table import TornadoRow, ratio_name
+from rmin_pin.impact.studies.model_study import ModelStudy
+from rmin_pin.impact.studies.model_study_table import TornadoRow, ratio_name
 from rmin_pin.viz.plots_common import robot_label, save_figure
 
 __all__ = ["value_text", "plot_tornado", "tornado_figure", "write_tornado_figures"]

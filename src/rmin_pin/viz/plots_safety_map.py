@@ -135,7 +135,7 @@ def plot_limiting_point(sm: SafetyMap, path: str | Path | None = None) -> Figure
 
 def plot_simulated_over_annex_a(sm: SafetyMap, table, path: str | Path | None = None) -> Figure:
     """Simulated peak (the IFMD sensor's) over the Annex A prediction at the simulated
-    contact speed, per cell of a simulated map (:func:`rmin_pin.impact.safety_map_checks.
+    contact speed, per cell of a simulated map (:func:`rmin_pin.impact.studies.safety_map_checks.
     simulated_map`'s table): filled squares where the foam first touched the intended
     point, hollow ones where it first touched the link elsewhere (a glancing contact,
     not what Annex A models), grey crosses where no impact was simulated (``note``)."""

@@ -7,7 +7,7 @@ A replay file is one of
 * ``tracking_<robot>.npz`` (+ ``.json``) of ``rmin-pin track``
   (:meth:`rmin_pin.control.tracking.TrackingResult.save`): kind ``"tracking"``;
 * ``impact.npz`` (+ ``impact.json``) of ``rmin-pin impact``
-  (:class:`rmin_pin.impact.saved.SavedImpact`): kind ``"impact"``, drawn with the IFMD
+  (:class:`rmin_pin.impact.scenario.saved.SavedImpact`): kind ``"impact"``, drawn with the IFMD
   (foam face and impactor) moving by the impactor displacement xi(t).
 
 :func:`load_replay` reads one (the kind from what the JSON holds) and refuses a file of
@@ -37,7 +37,7 @@ from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.model import closure
 from rmin_pin.dynamics.simulate import Trajectory
 from rmin_pin.errors import InputError, RMinError, SavedResultError
-from rmin_pin.impact.saved import SavedImpact
+from rmin_pin.impact.scenario.saved import SavedImpact
 from rmin_pin.robots.parameters import RobotParameters
 from rmin_pin.viz.animation import trajectory_frames
 from rmin_pin.viz.scene import translation

@@ -45,8 +45,13 @@ def impact_section(
     (``progress``: the campaign's scenarios, then the permissible speeds)."""
     import matplotlib.pyplot as plt
 
-    from rmin_pin.impact.analysis import markdown_summary
-    from rmin_pin.impact.campaign import REPORT_SPEEDS, paper_scenarios, run_study, tiny_scenarios
+    from rmin_pin.impact.studies.analysis import markdown_summary
+    from rmin_pin.impact.studies.campaign import (
+        REPORT_SPEEDS,
+        paper_scenarios,
+        run_study,
+        tiny_scenarios,
+    )
     from rmin_pin.viz import plots_impact as pi
 
     # the campaign at the report's size: every scenario at REPORT_SPEEDS (0.25-3 m/s)

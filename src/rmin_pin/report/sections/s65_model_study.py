@@ -63,7 +63,7 @@ def model_study_section(out: Path, settings: ReportSettings) -> Section:
     """One-at-a-time model-form study of the impact ratios (docs/impact-model.md)."""
     import matplotlib.pyplot as plt
 
-    from rmin_pin.impact.model_study import run_model_study, select_options
+    from rmin_pin.impact.studies.model_study import run_model_study, select_options
     from rmin_pin.report.published import published_values
     from rmin_pin.viz.plots_model_study import tornado_figure
 
@@ -88,7 +88,7 @@ def model_study_section(out: Path, settings: ReportSettings) -> Section:
     md = (
         "Which modelling choices of the impact simulation decide the ratios r of Sec. 5.3 "
         "(issue 18): each option below is set, one at a time, to the low and the high end "
-        "of its plausible range (`rmin_pin.impact.model_study.MODEL_OPTIONS`, with the "
+        "of its plausible range (`rmin_pin.impact.studies.model_study.MODEL_OPTIONS`, with the "
         "sources of the ranges in `docs/impact-model.md`), everything else at the default "
         "model. The report runs the options of the IFMD and the foam on the head, leg and "
         "belly at Co and Cp, 1 m/s"
