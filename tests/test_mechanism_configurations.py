@@ -146,3 +146,40 @@ def test_a_configuration_by_motor_angles_is_accepted():
     assert c.output is None and c.actuated == (1.0, -1.0)
     with pytest.raises(ModelError, match="exactly one"):
         ContactConfiguration("b", "P", 0.0, 0.0)
+
+
+def test_the_3rrr_configurations_face_a_clear_side_of_the_mechanism():
+    """A 50 mm IFMD face across n through the contact point: within its band (plus the
+    proximal links' 12 mm radius) no link other than the one hit lies ahead along n
+    (positions from Pinocchio's frames at the home equilibrium)."""
+    import pinocchio as pin
+
+    mm = load_mechanism("3rrr")
+    eq = mm.home_equilibrium
+    model, data = mm.model, mm.data
+    pin.forwardKinematics(model, data, eq.q)
+    pin.updateFramePlacements(model, data)
+
+    def at(name):
+        return data.oMf[model.getFrameId(name)].translation[[0, 2]]
+
+    links = {}
+    for i in (1, 2, 3):
+        links[f"proximal_{i}"] = (at(f"proximal_{i}"), at(f"distal_{i}"))
+        links[f"distal_{i}"] = (at(f"distal_{i}"), at(f"tip_{i}"))
+    b = [at(f"B_{i}") for i in (1, 2, 3)]
+    links |= {"platform_a": (b[0], b[1]), "platform_b": (b[1], b[2]), "platform_c": (b[2], b[0])}
+    hit = {"platform_up": "platform", "platform_out": "platform", "distal_normal": "distal_1",
+           "distal_down": "distal_1"}  # fmt: skip
+    s = np.linspace(0.0, 1.0, 401)[:, None]
+    for c in mm.mechanism.configurations:
+        mm.kinematics(eq.q)
+        x = mm.position(mm.contact_ref(c.point))
+        n = c.direction
+        t = np.array([-n[1], n[0]])
+        for name, (a, e) in links.items():
+            p = a + s * (e - a)
+            band = np.abs((p - x) @ t) < 0.025 + 0.012
+            ahead = (p - x) @ n > 1e-9
+            if not name.startswith(hit[c.name]):
+                assert not (band & ahead).any(), f"{c.name}: {name} lies ahead of the face"

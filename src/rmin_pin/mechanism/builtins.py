@@ -135,7 +135,8 @@ def _three_rrr_configurations(ra, rb, l1, l2) -> tuple[ContactConfiguration, ...
 
     * ``platform_up`` / ``platform_out``: the platform's centre moving and hit along
       +z (between legs 2 and 3) and along -30 deg (between legs 1 and 2), the free
-      directions between the legs;
+      directions between the legs: the outward normals of the platform's edges B2-B3
+      and B1-B2, which meet the IFMD face 0.03 m ahead of the centre;
     * ``distal_normal`` / ``distal_down``: the middle of the distal link of leg 1 (the
       lower leg), hit by an IFMD normal to the link away from the robot (``B1 -> C1``
       turned by +90 deg, -53.1 deg at home), moving along that normal or along -z.
