@@ -141,9 +141,9 @@ class Robot:
         self.nq = self.model.nq
         #: the structure: index maps paper <-> tree coordinates, coordinate sets, springs
         self.layout = TreeLayout.from_model(self.model, sidecar, dynamics_seeds(params))
-        self.n_per_leg = params.n_links_per_leg
-        self.nd = 2 * (self.n_per_leg - 1)
-        self.n = 2 + self.nd + 2  #: number of paper coordinates
+        self.n_per_leg = self.layout.n_per_leg
+        self.nd = self.layout.nd  #: number of passive angles qd
+        self.n = self.layout.n  #: number of paper coordinates
         self._jid = {n: self.model.getJointId(n) for n in self.coordinate_names}
         self._fid = {}
         for c in sidecar["closures"]:
@@ -152,42 +152,13 @@ class Robot:
                 if not self.model.existFrame(fname):
                     raise ModelError(f"closure frame {fname!r} not in the URDF")
                 self._fid[fname] = self.model.getFrameId(fname)
-        # index maps: paper coordinate slots -> tree coordinate indices
-        k = self.n_per_leg
-        leg1 = [self._jid[f"q1{j}"] - 1 for j in range(1, k + 1)]
-        leg2 = [self._jid[f"q2{j}"] - 1 for j in range(1, k + 1)]
-        self._tree_legs = np.array(leg1 + leg2)
-        self._x_of_tree_legs = np.array(
-            [0] + list(range(2, 2 + k - 1)) + [1] + list(range(2 + k - 1, 2 + 2 * (k - 1)))
-        )
-        self._tip_joint = [self.model.frames[self._fid[f"leg{i}_tip"]].parentJoint for i in (1, 2)]
-        self._tip_offset = [
-            self.model.frames[self._fid[f"leg{i}_tip"]].placement.translation.copy() for i in (1, 2)
-        ]
+        layout = self.layout
         end_effector = sidecar.get("end_effector", "leg1_tip")
         self._points = self._build_points(end_effector, bar_points(params))
-        self._tip_offset_t = [tuple(o.tolist()) for o in self._tip_offset]
-        self._support = {}
-        for jid in range(self.model.njoints):
-            mask = np.zeros(self.model.nv)
-            for s in self.model.supports[jid]:
-                if s > 0:
-                    mask[self.model.joints[s].idx_v] = 1.0
-            self._support[jid] = mask
-        self._support_masks = np.array([self._support[j] for j in range(self.model.njoints)])
-        # tree order used by the solvers: leg coordinates first (as in the URDFs here)
-        self._m_legs = 2 * k
-        if sorted(self._tree_legs.tolist()) != list(range(self._m_legs)):
-            raise ModelError("the URDF must list the two legs' joints before the preload bar")
+        m = layout.n_leg_coordinates  # tree order of the solvers: the legs, then p
         self._jac_t_template = np.zeros((4, self.n))
-        self._jac_t_template[0::2, self._m_legs] = -1.0
-        self._jac_t_template[1::2, self._m_legs + 1] = -1.0
-        #: paper index of each tree-order slot, and its inverse permutation
-        self._x_of_t = np.concatenate(
-            [self._x_of_tree_legs[np.argsort(self._tree_legs)], [self.n - 2, self.n - 1]]
-        )
-        self._t_of_x = np.argsort(self._x_of_t)
-        layout = self.layout
+        self._jac_t_template[0::2, m] = -1.0
+        self._jac_t_template[1::2, m + 1] = -1.0
         #: the structure's springs as plain tuples (hot paths): along rho (Eq. A7)
         #: ``(index, kt, l4, l0)``, torsion springs ``(index, k, rest)``
         self._linear_springs = tuple(
@@ -233,7 +204,7 @@ class Robot:
                 link = self.params.legs[i - 1][j - 1]
                 pts[f"O{i}{j}"] = (jid, np.zeros(3))
                 pts[f"S{i}{j}"] = (jid, np.array([link.com, 0.0, 0.0]))
-            pts[f"T{i}"] = (self._tip_joint[i - 1], self._tip_offset[i - 1])
+            pts[f"T{i}"] = (self.layout.tip_joints[i - 1], np.array(self.layout.tip_offsets[i - 1]))
         if not self.model.existFrame(end_effector):
             raise ModelError(f"end-effector frame {end_effector!r} not in the URDF")
         frame = self.model.frames[self.model.getFrameId(end_effector)]
