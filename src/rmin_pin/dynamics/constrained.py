@@ -92,9 +92,29 @@ class ConstrainedTree:
         self.model = robot.model
         self.data = robot.model.createData()
         self.nq = robot.nq
+        self._constraints(robot.constraint_models, mu, max_iter)
+        names = robot.coordinate_names
+        self.motor_index = np.array([names.index("q11"), names.index("q21")])
+        if robot.underactuated:
+            bar = robot.params.preload
+            assert bar is not None  # underactuated: the design has its preload bar
+            self._spring: tuple[float, float, float] | None = (
+                bar.spring.kt,
+                bar.rod.length,
+                bar.spring.free_length,
+            )
+            self._rho = names.index("rho")
+        else:
+            self._spring = None
+            self._rho = -1
+        self.stop = stop_law(robot)  #: the stop's torque law, None without a stop
+
+    def _constraints(self, constraint_models, mu: float, max_iter: int) -> None:
+        """Copies of ``constraint_models`` with the Baumgarte gains, their datas, the
+        proximal settings (``mu``, ``max_iter``), on ``self.model`` / ``self.data``."""
         self.models = pin.StdVec_RigidConstraintModel()
         bp = pin.BaumgarteCorrectorParameters(self.gains.kp, self.gains.kd)
-        for cm in robot.constraint_models:
+        for cm in constraint_models:
             c = pin.RigidConstraintModel(
                 cm.type,
                 self.model,
@@ -112,21 +132,6 @@ class ConstrainedTree:
             self.datas.append(c.createData())
         pin.initConstraintDynamics(self.model, self.data, self.models, self.datas)
         self.prox = pin.ProximalSettings(1e-12, mu, max_iter)
-        names = robot.coordinate_names
-        self.motor_index = np.array([names.index("q11"), names.index("q21")])
-        if robot.underactuated:
-            bar = robot.params.preload
-            assert bar is not None  # underactuated: the design has its preload bar
-            self._spring: tuple[float, float, float] | None = (
-                bar.spring.kt,
-                bar.rod.length,
-                bar.spring.free_length,
-            )
-            self._rho = names.index("rho")
-        else:
-            self._spring = None
-            self._rho = -1
-        self.stop = stop_law(robot)  #: the stop's torque law, None without a stop
 
     def joint_force(self, q: np.ndarray, tau: np.ndarray, tree_force=None, v=None) -> np.ndarray:
         """Tree joint forces: motors ``tau`` on q11, q21, the spring (Eq. A7), extras,

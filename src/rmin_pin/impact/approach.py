@@ -256,7 +256,10 @@ class Approach:
 
 
 def _controller(robot: Robot, ref: MotorReference, st: ApproachSettings):
-    """The approach's controller: Eq. (22) with the detector and the robot-side options."""
+    """The approach's controller: Eq. (22) with the detector and the robot-side options
+    (a mechanism's: :meth:`rmin_pin.impact.mechanism_robot.MechanismRobot.approach_controller`)."""
+    if not isinstance(robot, Robot):
+        return robot.approach_controller(ref, st)
     det = TrackingErrorDetector(threshold=st.detector_threshold)
     opts = st.robot_model
     return ComputedTorqueController(
@@ -267,6 +270,8 @@ def _controller(robot: Robot, ref: MotorReference, st: ApproachSettings):
 
 def approach_line(robot: Robot, config: ImpactConfiguration) -> LineStatics:
     """The quasi-static inverse along the approach line through ``p(tc)`` (no node yet)."""
+    if not isinstance(robot, Robot):
+        return robot.approach_line(config)
     e = np.array([math.cos(config.theta_e), math.sin(config.theta_e)])
     return LineStatics(robot, np.asarray(config.p, dtype=float), e)
 
@@ -275,6 +280,8 @@ def _reference(robot, config, speed, accel, statics) -> tuple[MotorReference, fl
     """Motor reference of the approach (sampled every 2 ms) from the line's nodes."""
     traj, t_ref = approach_trajectory(config, speed, accel)
     try:
+        if not isinstance(robot, Robot):  # a mechanism: its own line (inverse GSM)
+            return robot.approach_reference(statics, traj), t_ref, statics
         ref, statics = line_motor_reference(statics, traj, dt=2e-3)
     except WorkspaceError as exc:
         raise WorkspaceError(
@@ -287,6 +294,8 @@ def _reference(robot, config, speed, accel, statics) -> tuple[MotorReference, fl
 
 def initial_qg(robot: Robot, ref: MotorReference) -> np.ndarray:
     """``qg`` of the first reference sample (the quasi-static equilibrium at rest)."""
+    if not isinstance(robot, Robot):
+        return robot.initial_qg(ref)
     qa, qd = ref.qa[0], ref.qd[0]
     return np.array([qa[0], qa[1], qd[0], qd[2]]) if robot.underactuated else qa.copy()
 
@@ -305,7 +314,11 @@ def settle_controller(ctl: ComputedTorqueController, plant, qg: np.ndarray) -> b
 
     Returns False (nothing set) where that steady state is not the rest's limit in
     closed form: encoder quantization, a torque lag, a mechanical stop, no integral.
+    A mechanism's controller settles itself (its ``settle``).
     """
+    settle = getattr(ctl, "settle", None)
+    if settle is not None:
+        return settle(plant, qg)
     if (ctl.encoder is not None or getattr(plant, "lag", None) is not None
             or ctl._stop_rows is not None or not ctl.use_integral or ctl.period is None):
         return False  # fmt: skip
@@ -337,7 +350,7 @@ def free_run(
     e = np.array([math.cos(config.theta_e), math.sin(config.theta_e)])
 
     def progress(y) -> float:
-        tip = geometry.joint_points(plant.tree_state(y)[0])[1][-1]  # tip of leg 2
+        tip = geometry.approach_point(plant.tree_state(y)[0])
         return (tip[0] - pc[0]) * e[0] + (tip[1] - pc[1]) * e[1]
 
     log, _, _ = closed_loop(

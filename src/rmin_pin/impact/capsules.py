@@ -113,6 +113,10 @@ class LinkGeometry:
             out.append(pts)
         return out
 
+    def approach_point(self, q) -> tuple[float, float]:
+        """The point whose crossing of ``p(tc)`` ends a free run: P, the tip of leg 2."""
+        return self.joint_points(q)[1][-1]
+
     def joint_states(self, q, dq) -> tuple[list, list]:
         """Per leg: joint points and their velocities (x, z) [m, m/s]."""
         pts_all, vel_all = [], []

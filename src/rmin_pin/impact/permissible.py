@@ -87,6 +87,7 @@ def permissible_speed(
     rtol: float = 0.01,
     v_min: float = 0.05,
     v_cap: float = 6.0,
+    simulate=simulate_impact,
 ) -> PermissibleSpeed:
     """Permissible speed of ``scenario`` (its ``speed`` is only a first guess).
 
@@ -102,6 +103,8 @@ def permissible_speed(
         Relative tolerance on the force: stop within ``rtol / 2`` of the threshold.
     v_min, v_cap : float
         Search range [m/s].
+    simulate : callable
+        ``scenario -> result`` (a mechanism's: ``simulate_mechanism_impact``).
 
     Raises
     ------
@@ -117,7 +120,7 @@ def permissible_speed(
 
     def peak(v: float) -> tuple[float, float]:
         if v not in pts:
-            res = simulate_impact(replace(scenario, speed=v))
+            res = simulate(replace(scenario, speed=v))
             pts[v] = (res.peak_force, res.contact_speed)
             runs.append((v, res.peak_force))
         return pts[v]

@@ -118,13 +118,26 @@ class ImpactSetup:
         st = self.s.approach_settings() if settings is None else settings
         return calibrate_approach(self.plant, self.geometry, self.config, st, statics)
 
+    def arm_normal(self, q: np.ndarray) -> float:
+        """Direction of the normal to the distal arm of leg 2 at ``q`` [rad]."""
+        normal = distal_arm_normal(self.robot, q, leg=2)
+        return math.atan2(normal[1], normal[0])
+
+    def allowed_links(self, q: np.ndarray) -> tuple[str, ...]:
+        """Links on which a first touch counts as at the intended point."""
+        return allowed_links(self.robot, self.target)
+
+    def generalized_index(self) -> list[int]:
+        """Tree indices of the generalised coordinates ``qg`` of the result."""
+        names = self.robot.coordinate_names
+        return [names.index(c) for c in generalized_coordinate_names(self.robot)]
+
     def placement(self, s: ImpactScenario, yc: np.ndarray) -> tuple[Face, ImpactPlacement]:
         """Face through the intended point, touching the robot at the state ``yc``."""
         ifmd = s.ifmd()
         q, dq = self.plant.tree_state(yc)
         x_t = self.robot.point(self.target, q)
-        normal = distal_arm_normal(self.robot, q, leg=2)
-        arm_normal = math.atan2(normal[1], normal[0])
+        arm_normal = self.arm_normal(q)
         if s.theta_c is not None:
             theta_c = float(s.theta_c)
         elif s.orientation == "normal":
@@ -150,7 +163,7 @@ class ImpactSetup:
         pl = ImpactPlacement(
             self.target, x_t, theta_c, self.config.theta_c, arm_normal, top, link, first, offset
         )
-        allowed = allowed_links(self.robot, self.target)
+        allowed = self.allowed_links(q)
         if link not in allowed:
             raise ImpactSetupError(
                 f"{name}: with the IFMD axis at "
@@ -329,8 +342,7 @@ def _result(setup, approach, s, ifmd: IFMD, face, pl, contact, log, t_end, energ
     rate = sensor_force_rate(ifmd, ys[window, 2 * n + 1])  # kh xi': Hermite resampling
     tf, ff = sensor_signal(ts[window] - t1, sensor[window], force_rate=rate)
     qs = np.array([plant.tree_state(y)[0] for y in ys])
-    names = setup.robot.coordinate_names
-    g_idx = [names.index(c) for c in generalized_coordinate_names(setup.robot)]
+    g_idx = setup.generalized_index()
     qg = qs[:, g_idx]
     vi = np.array([np.linalg.norm(plant.point_velocity(pl.target, y)[1]) for y in ys])
     snap_k = int(np.argmin(np.abs(ts - (t1 + 0.1))))

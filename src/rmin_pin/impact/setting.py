@@ -112,6 +112,16 @@ class ImpactScenario:
     robot_model: RobotModelOptions = RobotModelOptions()
 
     def __post_init__(self) -> None:
+        self._check_settings()
+        if not isinstance(self.robot, str | RobotParameters | Robot):
+            raise TypeError(f"robot must be a name, a design or a Robot, got {self.robot!r}")
+        if isinstance(self.robot, str) and not self.robot.endswith(".toml"):
+            robot_parameters(self.robot)  # an unknown name fails here, before any run
+        self.configuration()
+        ifmd_setting(self.body)
+
+    def _check_settings(self) -> None:
+        """The checks of the simulation settings (not of the robot or configuration)."""
         if self.orientation not in ("table", "normal"):
             raise InputError(f"orientation must be 'table' or 'normal', got {self.orientation!r}")
         if not (math.isfinite(self.speed) and self.speed > 0):
@@ -126,12 +136,6 @@ class ImpactScenario:
             raise InputError(f"contact must be one of {CONTACT_MODELS}, got {self.contact!r}")
         if not isinstance(self.robot_model, RobotModelOptions):
             raise TypeError(f"robot_model must be RobotModelOptions, got {self.robot_model!r}")
-        if not isinstance(self.robot, str | RobotParameters | Robot):
-            raise TypeError(f"robot must be a name, a design or a Robot, got {self.robot!r}")
-        if isinstance(self.robot, str) and not self.robot.endswith(".toml"):
-            robot_parameters(self.robot)  # an unknown name fails here, before any run
-        self.configuration()
-        ifmd_setting(self.body)
 
     @property
     def robot_name(self) -> str:

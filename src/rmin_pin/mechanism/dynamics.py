@@ -93,18 +93,23 @@ class MechanismDynamics:
     coordinates: MechanismCoordinates
     q_ddot_bias: np.ndarray  #: ``s``: ``q'' = S qg'' + s``
 
-    def computed_torque(self, qa_ddot: np.ndarray) -> np.ndarray:
-        """Motor torques giving the motors the accelerations ``qa''`` (Eqs. 20-21):
-        ``tau = (M11 - M12 M22^-1 M21) qa'' + c1 - M12 M22^-1 c2``, the passive joints
+    def decoupling(self, na: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(Lambda, b)`` of Eq. (21), ``tau = Lambda qa'' + b`` for the ``na`` motors:
+        ``Lambda = M11 - M12 M22^-1 M21``, ``b = c1 - M12 M22^-1 c2``, the passive joints
         following ``qu'' = -M22^-1 (M21 qa'' + c2)``."""
-        na = len(qa_ddot)
         M11, M12 = self.M[:na, :na], self.M[:na, na:]
         M21, M22 = self.M[na:, :na], self.M[na:, na:]
         c1, c2 = self.c[:na], self.c[na:]
         if M22.size == 0:
-            return M11 @ qa_ddot + c1
+            return M11, c1
         X = np.linalg.solve(M22, np.column_stack([M21, c2]))
-        return (M11 - M12 @ X[:, :na]) @ qa_ddot + c1 - M12 @ X[:, na]
+        return M11 - M12 @ X[:, :na], c1 - M12 @ X[:, na]
+
+    def computed_torque(self, qa_ddot: np.ndarray) -> np.ndarray:
+        """Motor torques giving the motors the accelerations ``qa''`` (Eqs. 20-21),
+        ``tau = Lambda qa'' + b`` (:meth:`decoupling`)."""
+        lam, b = self.decoupling(len(qa_ddot))
+        return lam @ qa_ddot + b
 
     def tree_accelerations(self, tau: np.ndarray) -> np.ndarray:
         """``q'' = S qg'' + s`` with ``qg'' = M^-1 ([tau; 0] - c)`` (forward dynamics)."""
