@@ -98,12 +98,13 @@ def impact_configurations(mechanism: Mechanism) -> dict[str, MechanismImpactConf
     """The built-in impact configurations of ``mechanism`` (module docstring)."""
     if mechanism.name == "3rrr" and mechanism.output.kind == "pose":
         home = mechanism.home.output
-        down, side = -math.pi / 2, 0.0
+        se, ne = math.radians(-45.0), math.radians(75.0)  # the gaps beside leg 2
+        out, mid = math.radians(-66.8), math.radians(113.2)
         return {
-            "platform_x": MechanismImpactConfiguration("platform_x", home, "platform", side, side),
-            "platform_z": MechanismImpactConfiguration("platform_z", home, "platform", down, down),
-            "distal_x": MechanismImpactConfiguration("distal_x", home, "C1", side, side),
-            "distal_z": MechanismImpactConfiguration("distal_z", home, "C1", down, down),
+            "platform_x": MechanismImpactConfiguration("platform_x", home, "platform", se, se),
+            "platform_z": MechanismImpactConfiguration("platform_z", home, "platform", ne, ne),
+            "distal_x": MechanismImpactConfiguration("distal_x", home, "distal_2@0.1", out, out),
+            "distal_z": MechanismImpactConfiguration("distal_z", home, "distal_2@0.1", mid, mid),
         }
     urdf = mechanism.urdf
     if 'name="link_23"' in urdf:
