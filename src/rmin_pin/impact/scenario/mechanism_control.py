@@ -204,7 +204,7 @@ class MechanismController(ComputedTorqueController):
 
     def settle(self, plant, q0: np.ndarray) -> bool:
         """The integral at its steady value for the plant at rest at ``q0`` (as
-        :func:`rmin_pin.impact.approach.settle_controller`: the rest need not be simulated)."""
+        :func:`rmin_pin.impact.scenario.approach.settle_controller`: the rest need not be simulated)."""
         zero = np.zeros(self.robot.nq)
         qh, vh = self.estimator(q0[self.robot.motor_index], np.zeros(self.na))
         lam, b_hat = self.decoupling(qh, vh)

@@ -1,7 +1,7 @@
 """A mechanism (:class:`~rmin_pin.mechanism.model.MechanismModel`) as the impact pipeline's robot.
 
-The impact pipeline (:mod:`rmin_pin.impact.approach`, :mod:`rmin_pin.impact.loop`,
-:mod:`rmin_pin.impact.scenario`) asks of its robot: a name, the tree coordinates, the
+The impact pipeline (:mod:`rmin_pin.impact.scenario.approach`, :mod:`rmin_pin.impact.scenario.loop`,
+:mod:`rmin_pin.impact.scenario.run`) asks of its robot: a name, the tree coordinates, the
 named points and their Jacobians, the potential energy, the constrained tree, the link
 capsules, and, for the approach, the line, the motor reference, the controller and the
 state at rest. :class:`MechanismRobot` gives these for any planar mechanism:
@@ -17,7 +17,7 @@ state at rest. :class:`MechanismRobot` gives these for any planar mechanism:
   frame) away from its origin is a capsule from its origin to that joint, of the
   radius of the link's URDF cylinder (10 mm without one): joint-to-joint segments, as
   the R-Min family's legs (Eq. 1);
-* **approach** (:mod:`rmin_pin.impact.mechanism_control`): the inverse GSM along the
+* **approach** (:mod:`rmin_pin.impact.scenario.mechanism_control`): the inverse GSM along the
   straight line in output space, the computed-torque controller of Eq. (22) on the
   reduced dynamics of Eq. (19) (:mod:`rmin_pin.mechanism.dynamics`), any number of
   motors.
@@ -33,9 +33,9 @@ import pinocchio as pin
 
 from rmin_pin.dynamics.constrained import BaumgarteGains, ConstrainedTree
 from rmin_pin.errors import InputError
-from rmin_pin.impact.capsules import LinkCollision, segment_distance
-from rmin_pin.impact.foam import Face, Segments
-from rmin_pin.impact.plants import TreePlant
+from rmin_pin.impact.contact.capsules import LinkCollision, segment_distance
+from rmin_pin.impact.contact.foam import Face, Segments
+from rmin_pin.impact.scenario.plants import TreePlant
 from rmin_pin.mechanism.model import MechanismModel, PointRef
 
 __all__ = ["MechanismRobot", "MechanismGeometry", "MechanismTree", "MechanismTreePlant"]
@@ -58,7 +58,7 @@ class MechanismRobot:
     """
 
     def __init__(self, mm: MechanismModel, held: tuple[tuple[str, float], ...] | None = None):
-        from rmin_pin.impact.mechanism_control import estimate_coordinates
+        from rmin_pin.impact.scenario.mechanism_control import estimate_coordinates
 
         self.mm = mm
         self.name = mm.name
@@ -159,7 +159,7 @@ class MechanismRobot:
     # ---------------------------------------------------------------- approach
     def approach_line(self, config):
         """The inverse GSM along the approach line of ``config`` (no node yet)."""
-        from rmin_pin.impact.mechanism_control import MechanismLine
+        from rmin_pin.impact.scenario.mechanism_control import MechanismLine
 
         return MechanismLine(self, config)
 
@@ -169,7 +169,7 @@ class MechanismRobot:
 
     def approach_controller(self, reference, settings):
         """The computed-torque controller of the approach (Eq. 22, any number of motors)."""
-        from rmin_pin.impact.mechanism_control import MechanismController
+        from rmin_pin.impact.scenario.mechanism_control import MechanismController
 
         return MechanismController(self, reference, settings)
 
@@ -201,7 +201,7 @@ class MechanismTree(ConstrainedTree):
 
 
 class MechanismTreePlant(TreePlant):
-    """:class:`rmin_pin.impact.plants.TreePlant` on a mechanism's tree (no drive lag,
+    """:class:`rmin_pin.impact.scenario.plants.TreePlant` on a mechanism's tree (no drive lag,
     no friction: those options are the family's)."""
 
     def __init__(self, robot: MechanismRobot, gains: BaumgarteGains | None = None) -> None:
@@ -244,8 +244,8 @@ def _child_offsets(urdf: str) -> list[tuple[str, str, tuple[float, float]]]:
 class MechanismGeometry:
     """The link capsules of a mechanism (joint-to-joint segments, module docstring).
 
-    The interface of :class:`rmin_pin.impact.capsules.LinkGeometry` that the closed loop,
-    the placement and :class:`rmin_pin.impact.contact.ReferenceContact` use: the segments
+    The interface of :class:`rmin_pin.impact.contact.capsules.LinkGeometry` that the closed loop,
+    the placement and :class:`rmin_pin.impact.contact.model.ReferenceContact` use: the segments
     with their tree Jacobians, the end points and their rates, self-collision.
     """
 

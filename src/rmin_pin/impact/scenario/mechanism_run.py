@@ -1,12 +1,12 @@
 """One impact of any planar mechanism on the IFMD: the family's pipeline on a mechanism.
 
-:func:`simulate_mechanism_impact` runs the steps of :mod:`rmin_pin.impact.scenario`
-(approach, placement, impact run, checks, signals: :func:`rmin_pin.impact.scenario.impact_run`
-itself) with the mechanism's robot (:class:`rmin_pin.impact.mechanism_robot.MechanismRobot`):
+:func:`simulate_mechanism_impact` runs the steps of :mod:`rmin_pin.impact.scenario.run`
+(approach, placement, impact run, checks, signals: :func:`rmin_pin.impact.scenario.run.impact_run`
+itself) with the mechanism's robot (:class:`rmin_pin.impact.scenario.mechanism_robot.MechanismRobot`):
 its constrained tree as the plant, its link capsules, its line in output space and its
 computed-torque controller. The contact physics (foam law, strips, IFMD, impactor) is
 the family's, evaluated on the capsules with their Jacobians
-(:class:`rmin_pin.impact.contact.ReferenceContact`).
+(:class:`rmin_pin.impact.contact.model.ReferenceContact`).
 
 An **impact configuration** of a mechanism (:class:`MechanismImpactConfiguration`) is
 data: its name, the output pose at contact, the contact point, ``theta_e``,
@@ -31,11 +31,11 @@ import numpy as np
 
 from rmin_pin.errors import InputError
 from rmin_pin.files import save_record
-from rmin_pin.impact.ifmd import ifmd_setting
-from rmin_pin.impact.mechanism_control import contact_equilibrium
-from rmin_pin.impact.mechanism_robot import MechanismRobot, MechanismTreePlant
-from rmin_pin.impact.result import ImpactResult
-from rmin_pin.impact.scenario import ImpactScenario, ImpactSetup, impact_run
+from rmin_pin.impact.contact.ifmd import ifmd_setting
+from rmin_pin.impact.scenario.mechanism_control import contact_equilibrium
+from rmin_pin.impact.scenario.mechanism_robot import MechanismRobot, MechanismTreePlant
+from rmin_pin.impact.scenario.result import ImpactResult
+from rmin_pin.impact.scenario.run import ImpactScenario, ImpactSetup, impact_run
 from rmin_pin.mechanism.description import Mechanism
 from rmin_pin.mechanism.model import MechanismModel
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
@@ -221,10 +221,18 @@ def simulate_mechanism_impact(
     scenario: MechanismImpactScenario, mm: MechanismModel | None = None
 ) -> ImpactResult:
     """Simulate one impact of a mechanism (module docstring; errors as
-    :func:`rmin_pin.impact.scenario.simulate_impact`)."""
+    :func:`rmin_pin.impact.scenario.run.simulate_impact`)."""
     wall = time.perf_counter()
     setup = MechanismImpactSetup(scenario, mm)
     return impact_run(setup, setup.approach(), scenario, wall)
+
+
+def _joint_names(m: Mechanism) -> tuple[str, ...]:
+    """Tree coordinate names of a mechanism (Pinocchio's order)."""
+    import pinocchio as pin
+
+    model = pin.buildModelFromXML(m.urdf)
+    return tuple(model.names[j] for j in range(1, model.njoints))
 
 
 def save_mechanism_impact(result: ImpactResult, path: str | Path) -> tuple[Path, Path]:
@@ -237,7 +245,7 @@ def save_mechanism_impact(result: ImpactResult, path: str | Path) -> tuple[Path,
     assert isinstance(s, MechanismImpactScenario) and s.mechanism is not None
     m = s.mechanism
     summary = result.summary(profile=True)
-    summary["joint_names"] = list(MechanismModelNames.of(m))
+    summary["joint_names"] = list(_joint_names(m))
     summary["mechanism"] = {
         "name": m.name,
         "hash": m.mechanism_hash,
@@ -248,17 +256,6 @@ def save_mechanism_impact(result: ImpactResult, path: str | Path) -> tuple[Path,
     series = {**result.series(), "t": result.t, "q": result.qg,
               "xi": result.sensor_force / ifmd.spring_stiffness}  # fmt: skip
     return save_record(path, summary, series)
-
-
-class MechanismModelNames:
-    """Tree coordinate names of a mechanism (Pinocchio's order)."""
-
-    @staticmethod
-    def of(m: Mechanism) -> tuple[str, ...]:
-        import pinocchio as pin
-
-        model = pin.buildModelFromXML(m.urdf)
-        return tuple(model.names[j] for j in range(1, model.njoints))
 
 
 def with_speed(scenario: MechanismImpactScenario, speed: float) -> MechanismImpactScenario:
