@@ -10,6 +10,9 @@ from pathlib import Path
 from rmin_pin.cli._budget import add_force_argument, check_impacts
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
 from rmin_pin.cli._figure_args import add_figure_arguments
+from rmin_pin.cli._mechanism_args import add_mechanism_arguments, mechanism_from_args
+from rmin_pin.mechanism.builtins import MECHANISM_NAMES
+from rmin_pin.errors import InputError
 from rmin_pin.impact.contact.ifmd import BODY_PARTS
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 from rmin_pin.robots.embedded import save_result
@@ -24,8 +27,30 @@ def register(sub: argparse._SubParsersAction) -> None:
         "impact.npz (the time series) and impact_timeseries.csv (force, contact-point "
         "speed and qg against time).",
     )
-    add_design_arguments(p)
-    p.add_argument("--config", choices=tuple(IMPACT_CONFIGURATIONS), default="Co")
+    add_design_arguments(p, MECHANISM_NAMES)
+    add_mechanism_arguments(p)
+    p.add_argument(
+        "--config",
+        default="Co",
+        help=f"impact configuration: Table 4 ({', '.join(IMPACT_CONFIGURATIONS)}) or a "
+        "mechanism's (3rrr: platform_x, platform_z, distal_x, distal_z)",
+    )
+    p.add_argument(
+        "--permissible",
+        action="store_true",
+        help="find the speed at which the simulated peak force equals --force-limit "
+        "(bisection on simulated impacts; writes permissible.json)",
+    )
+    p.add_argument(
+        "--force-limit",
+        type=float,
+        default=None,
+        help="threshold of --permissible [N]; default the body part's transient limit, for "
+        "the head (no transient contact permitted) its quasi-static 130 N",
+    )
+    p.add_argument(
+        "--accel", type=float, default=25.0, help="peak acceleration of the approach ramp [m/s^2]"
+    )
     p.add_argument("--body", choices=tuple(BODY_PARTS), default="head")
     p.add_argument("--speed", type=float, default=1.0, help="ve(tc) [m/s]")
     p.add_argument(
@@ -70,19 +95,89 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
+def _force_limit(args: argparse.Namespace) -> float:
+    """--force-limit, else the body part's transient (head: quasi-static) ISO limit [N]."""
+    from rmin_pin.safety.iso15066 import paper_setting
+
+    if args.force_limit is not None:
+        return float(args.force_limit)
+    region = paper_setting(args.body)
+    limit = region.transient_force or region.quasi_static_force
+    if limit is None:
+        raise InputError(f"no ISO/TS 15066 force limit for the {args.body}: give --force-limit")
+    return float(limit)
+
+
+def _permissible(scenario, args, simulate) -> int:
+    from rmin_pin.impact.studies.permissible import permissible_speed
+
+    limit = _force_limit(args)
+    res = permissible_speed(scenario, force_limit=limit, simulate=simulate)
+    args.out.mkdir(parents=True, exist_ok=True)
+    out = res.as_dict()
+    (args.out / "permissible.json").write_text(json.dumps(out, indent=1))
+    print(json.dumps(out, indent=1))
+    return 0 if res.ve_max is not None else 1
+
+
+def run_mechanism_impact(mm, args: argparse.Namespace) -> int:
+    """``rmin-pin impact --robot 3rrr|rmin_torsion`` / ``--mechanism FOLDER``."""
     import matplotlib.pyplot as plt
 
-    from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
+    from rmin_pin.impact.scenario.mechanism_run import (
+        MechanismImpactScenario,
+        save_mechanism_impact,
+        simulate_mechanism_impact,
+    )
     from rmin_pin.viz.plots_impact import plot_force_profile
 
-    overrides = []
+    if args.plant != "tree" or args.model != "default" or args.orientation != "table":
+        raise InputError("a mechanism's impact runs the default model on its tree plant "
+                         "with the configuration's theta_c (--plant, --model, --orientation)")
+    scenario = MechanismImpactScenario(
+        mechanism=mm.mechanism, config=args.config, body=args.body, speed=args.speed,
+        accel=args.accel, ifmd_overrides=tuple(_overrides(args)),
+        detector_threshold=math.radians(args.detector_deg),
+        **({} if args.dt_contact is None else {"dt_contact": args.dt_contact}),
+    )  # fmt: skip
+
+    def simulate(s):
+        return simulate_mechanism_impact(s, mm)
+
+    if args.permissible:
+        return _permissible(scenario, args, simulate)
+    result = simulate(scenario)
+    args.out.mkdir(parents=True, exist_ok=True)
+    save_mechanism_impact(result, args.out / "impact")
+    plt.close(plot_force_profile(result, args.out / "impact.png"))
+    s = result.summary(profile=False)
+    keys = ("peak_force_N", "contact_point", "contact_position_m", "contact_point_speed_m_s",
+            "ee_speed_m_s", "first_touch_link", "wall_time_s")  # fmt: skip
+    print(json.dumps({k: s[k] for k in keys}, indent=1))
+    return 0
+
+
+def _overrides(args: argparse.Namespace) -> list:
+    overrides: list = []
     if args.restitution is not None:
         overrides.append(("restitution", args.restitution))
     if args.face_width is not None:
         overrides.append(("face_width", args.face_width))
     if args.shore_relation is not None:
         overrides.append(("foam_relation", args.shore_relation))
+    return overrides
+
+
+def run(args: argparse.Namespace) -> int:
+    import matplotlib.pyplot as plt
+
+    from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
+    from rmin_pin.viz.plots_impact import plot_force_profile
+
+    mm = mechanism_from_args(args)
+    if mm is not None:
+        return run_mechanism_impact(mm, args)
+    overrides = _overrides(args)
     model: dict = {}
     if args.model == "physical":
         from rmin_pin.impact.studies.model_combination import PHYSICAL, combination_settings
@@ -99,8 +194,11 @@ def run(args: argparse.Namespace) -> int:
         ifmd_overrides=tuple(overrides),
         detector_threshold=math.radians(args.detector_deg),
         plant=args.plant,
+        accel=args.accel,
         **({} if args.dt_contact is None else {"dt_contact": args.dt_contact}),
     )
+    if args.permissible:
+        return _permissible(scenario, args, simulate_impact)
     check_impacts([scenario], args.force)
     result = simulate_impact(scenario)
     args.out.mkdir(parents=True, exist_ok=True)
