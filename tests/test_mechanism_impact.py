@@ -1,0 +1,132 @@
+"""Impacts of any mechanism (issue 23 item 2): the family's pipeline on a MechanismModel.
+
+Each test compares with a second computation:
+
+1. the mechanism pipeline on ``from_design(fivebar)`` and ``from_design(rmin)`` against
+   the family pipeline (:func:`rmin_pin.impact.scenario.run.simulate_impact` on the
+   family's Robot: its own plant, capsules in closed form, compiled contact kernel,
+   line reference and controller);
+2. the effective mass of the 3-RRR's platform from the reduced mass matrix
+   (``1 / (n^T J M^-1 J^T n)``) against the tree plant's response to a point force,
+   and the simulated peak at 0.1 m/s against the Annex A two-mass bound;
+3. the permissible speed by bisection against a new simulation at the speed found.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rmin_pin.errors import InputError, WorkspaceError
+from rmin_pin.impact.contact.ifmd import ifmd_setting
+from rmin_pin.impact.scenario.mechanism_robot import MechanismRobot, MechanismTreePlant
+from rmin_pin.impact.scenario.mechanism_run import (
+    MechanismImpactScenario,
+    impact_configurations,
+    save_mechanism_impact,
+    simulate_mechanism_impact,
+)
+from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
+from rmin_pin.impact.studies.permissible import permissible_speed
+from rmin_pin.mechanism.builtins import from_design, rmin_torsion
+from rmin_pin.mechanism.dynamics import independent_coordinates, mechanism_reduced_dynamics
+from rmin_pin.mechanism.gsm import inverse_gsm
+from rmin_pin.mechanism.loading import load_mechanism
+from rmin_pin.robots.registry import robot_parameters
+
+#: Relative agreement of the two pipelines' peaks. The plants, the contact law and the
+#: controller law are the same physics, computed by different code; what differs is the
+#: motor reference between the 6 mm nodes of the approach line (a cubic spline of qa(u)
+#: here, the family's quintic Hermite with the analytic X', X''), which moves the
+#: calibrated command speed by ~3e-6 relative (measured: 1.0219443 vs 1.0219470 m/s for
+#: rmin Co); the peak follows the speed. 2e-5 is seven times the largest gap measured
+#: (5.9e-6) and four orders of magnitude below a model difference (e.g. R-Min vs
+#: rmin_torsion at Co: 92.5 vs 70.1 N).
+PIPELINE_RTOL = 2e-5
+_HELD = {"fivebar": None, "rmin": (("q13", 0.0), ("q23", 0.0))}
+
+
+@pytest.mark.parametrize("design", ["fivebar", "rmin"])
+@pytest.mark.parametrize("config", ["Co", "Cp"])
+def test_mechanism_pipeline_matches_the_family_pipeline(design, config):
+    mech = from_design(robot_parameters(design))
+    ours = simulate_mechanism_impact(
+        MechanismImpactScenario(mechanism=mech, config=config, held=_HELD[design])
+    )
+    family = simulate_impact(ImpactScenario(robot=design, config=config))
+    assert ours.peak_force == pytest.approx(family.peak_force, rel=PIPELINE_RTOL)
+    assert ours.placement.first_link == family.placement.first_link
+    assert ours.ee_speed == pytest.approx(1.0, rel=0.02)
+
+
+def test_effective_mass_against_the_tree_plant_and_annex_a_bound():
+    mm = load_mechanism("3rrr")
+    cfg = impact_configurations(mm.mechanism)["platform_x"]
+    q = np.array(inverse_gsm(mm, cfg.pose).q)
+    n = np.array([math.cos(cfg.theta_c), math.sin(cfg.theta_c)])
+    # (a) the reduced mass matrix of Eq. (19), motors free
+    coords = independent_coordinates(mm, q)
+    dyn = mechanism_reduced_dynamics(mm, coords, q, np.zeros(coords.generalized.size))
+    robot = MechanismRobot(mm)
+    Jn = n @ (robot.point_jacobian(cfg.point, q) @ dyn.S)
+    m_eff = 1.0 / float(Jn @ np.linalg.solve(dyn.M, Jn))
+    # (b) the constrained tree: acceleration of the point along n under a force along n
+    plant = MechanismTreePlant(robot)
+    J = robot.point_jacobian(cfg.point, q)
+    v0 = np.zeros(mm.n)
+    f0 = plant.tree.joint_force(q, np.zeros(3), v=v0)
+    force = 1.0  # [N]
+    a0 = plant.tree.acceleration(q, v0, f0)
+    a1 = plant.tree.acceleration(q, v0, f0 + force * (J.T @ n))
+    assert force / float(n @ J @ (a1 - a0)) == pytest.approx(m_eff, rel=1e-6)
+    # (c) Annex A: F = v sqrt(mu kh), mu from m_eff and the impactor; the foam in series
+    # and the capsule's contact only soften the IFMD: the simulated peak is below it
+    v = 0.1
+    dev = ifmd_setting("head")
+    mu = 1.0 / (1.0 / m_eff + 1.0 / dev.impactor_mass)
+    annex_a = v * math.sqrt(mu * dev.spring_stiffness)
+    res = simulate_mechanism_impact(
+        MechanismImpactScenario(mechanism=mm.mechanism, config="platform_x", speed=v, accel=2.0),
+        mm,
+    )
+    assert res.contact_speed == pytest.approx(v, rel=0.02)
+    assert 0.2 * annex_a < res.peak_force < annex_a
+
+
+def test_permissible_speed_brackets_the_limit():
+    mech = rmin_torsion()
+    limit, rtol = 130.0, 0.02
+    s = MechanismImpactScenario(mechanism=mech, config="Cp", speed=0.5)
+    res = permissible_speed(s, force_limit=limit, rtol=rtol, simulate=simulate_mechanism_impact)
+    assert res.ve_max is not None, res.note
+    below = [v for v, f in res.runs if f < limit]
+    above = [v for v, f in res.runs if f >= limit]
+    assert below and above and max(below) < min(above)
+    again = simulate_mechanism_impact(s.__class__(mechanism=mech, config="Cp", speed=res.ve_max))
+    assert abs(again.peak_force / limit - 1.0) <= 0.5 * rtol
+
+
+def test_saved_replay_is_self_contained(tmp_path):
+    import json
+
+    mech = rmin_torsion()
+    res = simulate_mechanism_impact(MechanismImpactScenario(mechanism=mech, config="Sp"))
+    js, npz = save_mechanism_impact(res, tmp_path / "impact")
+    data = json.loads(js.read_text())
+    assert data["mechanism"]["hash"] == mech.mechanism_hash
+    assert data["mechanism"]["urdf"] == mech.urdf and "closures" in data["mechanism"]["yaml"]
+    series = np.load(npz)
+    assert series["q"].shape == (series["t"].size, len(data["joint_names"]))
+    dev = ifmd_setting("head")
+    assert np.allclose(series["xi"] * dev.spring_stiffness, series["sensor_force_N"])
+
+
+def test_bad_configurations_say_why():
+    mech = rmin_torsion()
+    with pytest.raises(InputError, match="no impact configuration 'Zz'"):
+        MechanismImpactScenario(mechanism=mech, config="Zz")
+    s = MechanismImpactScenario(mechanism=load_mechanism("3rrr").mechanism, config="platform_x")
+    with pytest.raises(WorkspaceError, match="torque-limited workspace"):
+        simulate_mechanism_impact(s)  # 1 m/s: the 3 N m motors cannot follow
