@@ -11,9 +11,9 @@ from rmin_pin.cli._budget import add_force_argument, check_impacts
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
 from rmin_pin.cli._figure_args import add_figure_arguments
 from rmin_pin.cli._mechanism_args import add_mechanism_arguments, mechanism_from_args
-from rmin_pin.mechanism.builtins import MECHANISM_NAMES
 from rmin_pin.errors import InputError
 from rmin_pin.impact.contact.ifmd import BODY_PARTS
+from rmin_pin.mechanism.builtins import MECHANISM_NAMES
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 from rmin_pin.robots.embedded import save_result
 

@@ -257,7 +257,8 @@ class Approach:
 
 def _controller(robot: Robot, ref: MotorReference, st: ApproachSettings):
     """The approach's controller: Eq. (22) with the detector and the robot-side options
-    (a mechanism's: :meth:`rmin_pin.impact.scenario.mechanism_robot.MechanismRobot.approach_controller`)."""
+    (a mechanism's: ``MechanismRobot.approach_controller``,
+    :mod:`rmin_pin.impact.scenario.mechanism_robot`)."""
     if not isinstance(robot, Robot):
         return robot.approach_controller(ref, st)
     det = TrackingErrorDetector(threshold=st.detector_threshold)

@@ -158,19 +158,23 @@ class MechanismController(ComputedTorqueController):
         Controller rate [Hz].
     """
 
-    def __init__(self, robot, reference: MechanismReference, settings,
-                 gains: ComputedTorqueGains | None = None, rate: float = 1000.0) -> None:  # fmt: skip
+    def __init__(
+        self, robot, reference: MechanismReference, settings,
+        gains: ComputedTorqueGains | None = None, rate: float = 1000.0,
+    ) -> None:  # fmt: skip
         opts = settings.robot_model
         if opts.encoder() is not None or opts.detector_latency or opts.torque_time_constant:
             raise InputError(
                 f"{robot.name}: encoders, detector latency and drive lag are options of the "
                 "R-Min family's impact model, not of a mechanism's"
             )
-        self.robot = robot
+        self.robot = robot  # the adapter (Robot's role)
+        self.mech = robot
         self.reference = reference  # type: ignore[assignment]
         self.gains = gains or ComputedTorqueGains()
         self.rate = rate
         self.period = 1.0 / rate
+        self._dt = 1.0 / rate
         limit = robot.torque_limit if opts.torque_limit is None else opts.torque_limit
         self.torque_limit = float(limit)
         self.state = "encoders"
@@ -187,9 +191,9 @@ class MechanismController(ComputedTorqueController):
         self._integral, self._tau, self._last_error = z, z.copy(), z.copy()
 
     # ------------------------------------------------------------ estimate
-    def estimator(self, qa: np.ndarray, dqa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def estimate(self, qa: np.ndarray, dqa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tree ``(q^, q^')``: the held joints at their values (rates 0), the loops closed."""
-        rob, c = self.robot, self.robot.coords
+        rob, c = self.mech, self.mech.coords
         qg = np.concatenate([qa, [v for _, v in rob.held]])
         q = close_dependent(rob.mm, c, qg, self._q_hat)
         self._q_hat = q
@@ -198,15 +202,16 @@ class MechanismController(ComputedTorqueController):
 
     def decoupling(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(Lambda, b)`` of Eq. (21) at the tree state ``(q, q')``."""
-        c = self.robot.coords
-        dyn = mechanism_reduced_dynamics(self.robot.mm, c, q, v[c.generalized])
+        c = self.mech.coords
+        dyn = mechanism_reduced_dynamics(self.mech.mm, c, q, v[c.generalized])
         return dyn.decoupling(self.na)
 
     def settle(self, plant, q0: np.ndarray) -> bool:
         """The integral at its steady value for the plant at rest at ``q0`` (as
-        :func:`rmin_pin.impact.scenario.approach.settle_controller`: the rest need not be simulated)."""
-        zero = np.zeros(self.robot.nq)
-        qh, vh = self.estimator(q0[self.robot.motor_index], np.zeros(self.na))
+        :func:`rmin_pin.impact.scenario.approach.settle_controller`: the rest need not be
+        simulated)."""
+        zero = np.zeros(self.mech.nq)
+        qh, vh = self.estimate(q0[self.mech.motor_index], np.zeros(self.na))
         lam, b_hat = self.decoupling(qh, vh)
         b_true = self.decoupling(q0, zero)[1]
         self._integral = np.linalg.solve(lam, b_true - b_hat) / self.gains.ki
@@ -215,10 +220,10 @@ class MechanismController(ComputedTorqueController):
     # ------------------------------------------------------------ the law
     def _update(self, t: float, qa: np.ndarray, dqa: np.ndarray, exact_state) -> None:
         g = self.gains
-        r, dr, ddr = self.reference.evaluate(t)  # type: ignore[attr-defined]
+        r, dr, ddr = self.reference.evaluate(t)
         e, de = r - qa, dr - dqa
-        self._integral = self._integral + e * self.period
-        q, v = self.estimator(qa, dqa)
+        self._integral = self._integral + e * self._dt
+        q, v = self.estimate(qa, dqa)
         lam, b = self.decoupling(q, v)
         if self.mode == "tracking":
             command = lam @ (ddr + g.kp * e + g.kd * de + g.ki * self._integral) + b
@@ -244,9 +249,9 @@ class MechanismController(ComputedTorqueController):
         dqa = np.asarray(measurement[1], dtype=float)
         if qa.shape != (self.na,) or dqa.shape != (self.na,):
             raise InputError(f"measurement must be (qa, dqa) of shape ({self.na},)")
-        if self._next_tick is None or t >= self._next_tick - 1e-9 * self.period:
+        if self._next_tick is None or t >= self._next_tick - 1e-9 * self._dt:
             self._update(t, qa, dqa, exact_state)
             start = t if self._next_tick is None else self._next_tick
-            n = math.floor((t - start) / self.period + 1e-9) + 1
-            self._next_tick = start + n * self.period
+            n = math.floor((t - start) / self._dt + 1e-9) + 1
+            self._next_tick = start + n * self._dt
         return self._tau.copy()

@@ -197,7 +197,7 @@ class MechanismTree(ConstrainedTree):
         """Motors ``tau`` on the actuated joints and the springs' ``-grad U_s``."""
         f = np.zeros(self.nq) if tree_force is None else np.array(tree_force, dtype=float)
         f[self.motor_index] += tau
-        return f + self.robot.spring_force(q)  # type: ignore[attr-defined]
+        return f + self.robot.spring_force(q)
 
 
 class MechanismTreePlant(TreePlant):
@@ -234,7 +234,11 @@ def _child_offsets(urdf: str) -> list[tuple[str, str, tuple[float, float]]]:
     out = []
     for j in ET.fromstring(urdf).iter("joint"):
         origin = j.find("origin")
-        xyz = [0.0, 0.0, 0.0] if origin is None else [float(v) for v in origin.get("xyz", "0 0 0").split()]
+        xyz = (
+            [0.0, 0.0, 0.0]
+            if origin is None
+            else [float(v) for v in origin.get("xyz", "0 0 0").split()]
+        )
         parent = j.find("parent")
         assert parent is not None
         out.append((parent.get("link", ""), j.get("name", ""), (xyz[0], xyz[2])))
@@ -289,7 +293,10 @@ class MechanismGeometry:
             return x
 
         for c in mm.mechanism.closures:
-            a, b = find(parent_joint.get(c.frame1, c.frame1)), find(parent_joint.get(c.frame2, c.frame2))
+            a, b = (
+                find(parent_joint.get(c.frame1, c.frame1)),
+                find(parent_joint.get(c.frame2, c.frame2)),
+            )
             if a != b:
                 root[a] = b
         ids = [(find(s), find(e)) for s, e in nodes]

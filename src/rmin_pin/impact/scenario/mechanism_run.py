@@ -1,8 +1,8 @@
 """One impact of any planar mechanism on the IFMD: the family's pipeline on a mechanism.
 
 :func:`simulate_mechanism_impact` runs the steps of :mod:`rmin_pin.impact.scenario.run`
-(approach, placement, impact run, checks, signals: :func:`rmin_pin.impact.scenario.run.impact_run`
-itself) with the mechanism's robot (:class:`rmin_pin.impact.scenario.mechanism_robot.MechanismRobot`):
+(approach, placement, impact run, checks, signals: ``impact_run`` itself) with the
+mechanism's robot (:class:`~rmin_pin.impact.scenario.mechanism_robot.MechanismRobot`):
 its constrained tree as the plant, its link capsules, its line in output space and its
 computed-torque controller. The contact physics (foam law, strips, IFMD, impactor) is
 the family's, evaluated on the capsules with their Jacobians
@@ -133,7 +133,9 @@ class MechanismImpactScenario(ImpactScenario):
         if not isinstance(self.mechanism, Mechanism):
             raise TypeError(f"mechanism must be a Mechanism, got {self.mechanism!r}")
         if self.contact != "reference":
-            raise InputError("a mechanism's contact is evaluated on its capsules: contact='reference'")
+            raise InputError(
+                "a mechanism's contact is evaluated on its capsules: contact='reference'"
+            )
         if self.plant != "tree":
             raise InputError("a mechanism's impact plant is its constrained tree: plant='tree'")
         object.__setattr__(self, "robot", self.mechanism.name)
@@ -155,7 +157,7 @@ class MechanismImpactScenario(ImpactScenario):
     def portable(self) -> MechanismImpactScenario:
         return self
 
-    def design(self):  # type: ignore[override]
+    def design(self):
         return None  # a mechanism, not a design of the family
 
     def configuration(self) -> MechanismImpactConfiguration:  # type: ignore[override]
@@ -195,14 +197,16 @@ class MechanismImpactSetup(ImpactSetup):
         self.s = scenario
         assert scenario.mechanism is not None
         mm = load_mechanism(scenario.mechanism) if mm is None else mm
-        self.robot = MechanismRobot(mm, scenario.held)  # type: ignore[assignment]
+        robot = MechanismRobot(mm, scenario.held)
+        self.mech = robot
+        self.robot = robot  # type: ignore[assignment]  # the adapter in Robot's role
         self.config = scenario.configuration()  # type: ignore[assignment]
-        self.plant = MechanismTreePlant(self.robot)  # type: ignore[assignment]
-        self.geometry = self.robot.geometry  # type: ignore[assignment]
-        self.target = self.config.point  # type: ignore[attr-defined]
-        self.robot.point_ref(self.target)  # an unknown point fails here
-        cfg = self.config
-        contact_equilibrium(self.robot, cfg.pose, what=f" {cfg.name} at contact")  # type: ignore[attr-defined]
+        self.plant = MechanismTreePlant(robot)
+        self.geometry = robot.geometry  # type: ignore[assignment]
+        self.target = scenario.configuration().point
+        robot.point_ref(self.target)  # an unknown point fails here
+        cfg = scenario.configuration()
+        contact_equilibrium(robot, cfg.pose, what=f" {cfg.name} at contact")
 
     def arm_normal(self, q: np.ndarray) -> float:
         """A mechanism has no distal arm of leg 2: the configuration's theta_c."""
@@ -210,11 +214,11 @@ class MechanismImpactSetup(ImpactSetup):
 
     def allowed_links(self, q: np.ndarray) -> tuple[str, ...]:
         """The capsules passing within 1 mm of the intended point."""
-        return self.geometry.near(q, self.robot.point(self.target, q))  # type: ignore[attr-defined]
+        return self.mech.geometry.near(q, self.mech.point(self.target, q))
 
     def generalized_index(self) -> list[int]:
         """All tree coordinates (module docstring)."""
-        return list(range(self.robot.nq))
+        return list(range(self.mech.nq))
 
 
 def simulate_mechanism_impact(
