@@ -118,7 +118,7 @@ def test_urdf_folder_round_trip_for_the_other_built_ins(tmp_path, capsys, name):
         (["track", "--robot", "3rrr"], "tracking (Sec. 4.3)"),
         (["--debug", "stop-study", "--robot=rmin_torsion"], "R-Min's stop"),
         (["report", "--mechanism", "m3/"], "the paper's tables"),
-        (["impact", "--robot", "3rrr"], "impact scenarios"),
+        (["impact-campaign", "--robot", "3rrr"], "impact scenarios"),
         (["view", "--robot", "rmin_torsion"], "meshcat"),
     ],
 )

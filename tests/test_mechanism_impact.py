@@ -130,3 +130,17 @@ def test_bad_configurations_say_why():
     s = MechanismImpactScenario(mechanism=load_mechanism("3rrr").mechanism, config="platform_x")
     with pytest.raises(WorkspaceError, match="torque-limited workspace"):
         simulate_mechanism_impact(s)  # 1 m/s: the 3 N m motors cannot follow
+
+
+def test_cli_impact_on_a_mechanism_writes_the_replay(tmp_path, capsys):
+    import json
+
+    from rmin_pin.cli import main
+
+    out = tmp_path / "it"
+    argv = ["impact", "--robot", "3rrr", "--config", "platform_x", "--speed", "0.1"]
+    assert main([*argv, "--accel", "2", "--out", str(out)]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    saved = json.loads((out / "impact.json").read_text())
+    assert printed["peak_force_N"] == saved["peak_force_N"] > 0
+    assert saved["mechanism"]["name"] == "3rrr" and (out / "impact.npz").exists()
