@@ -6,9 +6,9 @@ Each test compares with a second computation:
    the family pipeline (:func:`rmin_pin.impact.scenario.run.simulate_impact` on the
    family's Robot: its own plant, capsules in closed form, compiled contact kernel,
    line reference and controller);
-2. the effective mass of the 3-RRR's platform from the reduced mass matrix
+2. the effective mass of the 3-RRR's distal link from the reduced mass matrix
    (``1 / (n^T J M^-1 J^T n)``) against the tree plant's response to a point force,
-   and the simulated peak at 0.1 m/s against the Annex A two-mass bound;
+   and the simulated peak at 0.1 m/s against the two-mass prediction from that mass;
 3. the permissible speed by bisection against a new simulation at the speed found.
 """
 
@@ -19,10 +19,11 @@ import math
 import numpy as np
 import pytest
 
-from rmin_pin.errors import InputError, WorkspaceError
+from rmin_pin.errors import InputError, RMinError, WorkspaceError
 from rmin_pin.impact.contact.ifmd import ifmd_setting
 from rmin_pin.impact.scenario.mechanism_robot import MechanismRobot, MechanismTreePlant
 from rmin_pin.impact.scenario.mechanism_run import (
+    MechanismImpactConfiguration,
     MechanismImpactScenario,
     impact_configurations,
     save_mechanism_impact,
@@ -35,11 +36,13 @@ from rmin_pin.mechanism.dynamics import independent_coordinates, mechanism_reduc
 from rmin_pin.mechanism.gsm import inverse_gsm
 from rmin_pin.mechanism.loading import load_mechanism
 from rmin_pin.robots.registry import robot_parameters
+from tests.test_impact import _linear_stack_peak
 
 #: Relative agreement of the two pipelines' peaks. The plants, the contact law and the
 #: controller law are the same physics, computed by different code; what differs is the
-#: motor reference between the 6 mm nodes of the approach line (a cubic spline of qa(u)
-#: here, the family's quintic Hermite with the analytic X', X''), which moves the
+#: motor reference (a cubic spline of qa(u) through the 6 mm nodes evaluated at each
+#: tick here; the family's quintic Hermite of the nodes with the analytic X', X'',
+#: sampled every 2 ms and interpolated in time), which moves the
 #: calibrated command speed by ~3e-6 relative (measured: 1.0219443 vs 1.0219470 m/s for
 #: rmin Co); the peak follows the speed. 2e-5 is seven times the largest gap measured
 #: (5.9e-6) and four orders of magnitude below a model difference (e.g. R-Min vs
@@ -61,38 +64,46 @@ def test_mechanism_pipeline_matches_the_family_pipeline(design, config):
     assert ours.ee_speed == pytest.approx(1.0, rel=0.02)
 
 
-def test_effective_mass_against_the_tree_plant_and_annex_a_bound():
+def test_effective_mass_against_the_tree_plant_and_the_two_mass_prediction():
     mm = load_mechanism("3rrr")
-    cfg = impact_configurations(mm.mechanism)["platform_x"]
+    cfg = impact_configurations(mm.mechanism)["distal_53"]  # normal to distal link 1
     q = np.array(inverse_gsm(mm, cfg.pose).q)
     n = np.array([math.cos(cfg.theta_c), math.sin(cfg.theta_c)])
-    # (a) the reduced mass matrix of Eq. (19), motors free
+    # (a) m_eff = 1 / (n^T J M^-1 J^T n) on the reduced model of Eq. (19), motors free
     coords = independent_coordinates(mm, q)
     dyn = mechanism_reduced_dynamics(mm, coords, q, np.zeros(coords.generalized.size))
     robot = MechanismRobot(mm)
     Jn = n @ (robot.point_jacobian(cfg.point, q) @ dyn.S)
     m_eff = 1.0 / float(Jn @ np.linalg.solve(dyn.M, Jn))
-    # (b) the constrained tree: acceleration of the point along n under a force along n
+    # (b) the constrained tree (Pinocchio's constraintDynamics): the acceleration of the
+    # point along n under a force along n there
     plant = MechanismTreePlant(robot)
     J = robot.point_jacobian(cfg.point, q)
     v0 = np.zeros(mm.n)
     f0 = plant.tree.joint_force(q, np.zeros(3), v=v0)
-    force = 1.0  # [N]
     a0 = plant.tree.acceleration(q, v0, f0)
-    a1 = plant.tree.acceleration(q, v0, f0 + force * (J.T @ n))
-    assert force / float(n @ J @ (a1 - a0)) == pytest.approx(m_eff, rel=1e-6)
-    # (c) Annex A: F = v sqrt(mu kh), mu from m_eff and the impactor; the foam in series
-    # and the capsule's contact only soften the IFMD: the simulated peak is below it
-    v = 0.1
-    dev = ifmd_setting("head")
-    mu = 1.0 / (1.0 / m_eff + 1.0 / dev.impactor_mass)
-    annex_a = v * math.sqrt(mu * dev.spring_stiffness)
+    a1 = plant.tree.acceleration(q, v0, f0 + J.T @ n)  # 1 N
+    assert 1.0 / float(n @ J @ (a1 - a0)) == pytest.approx(m_eff, rel=1e-6)
+    # (c) the two-mass model (Annex A's picture): m_eff on a linear foam kf in series with
+    # the impactor mp on kh, in closed form (tests/test_impact.py), against the simulated
+    # peak at low speed. The link lies across the whole face (all strips carry kf); a
+    # detector at 1e-4 rad frees the motors 4 ms into the ~10 ms contact (before the
+    # peak: the default 0.5 deg detector trips after it and the tracking controller's
+    # stiffness adds 8-10 %). 2 %: what those 4 ms and the link's turn leave (0.3 %
+    # measured); doubling m_eff moves the prediction by 30 %.
+    kf = 2.0e5
+    over = (("restitution", 1.0), ("linear_stiffness", kf))
+    dev = ifmd_setting("head", **dict(over))
     res = simulate_mechanism_impact(
-        MechanismImpactScenario(mechanism=mm.mechanism, config="platform_x", speed=v, accel=2.0),
+        MechanismImpactScenario(mechanism=mm.mechanism, config="distal_53", speed=0.1,
+                                accel=2.0, ifmd_overrides=over, detector_threshold=1e-4,
+                                t_after=0.05),
         mm,
-    )
-    assert res.contact_speed == pytest.approx(v, rel=0.02)
-    assert 0.2 * annex_a < res.peak_force < annex_a
+    )  # fmt: skip
+    assert res.detection_time is not None and res.detection_time < 0.005
+    peak = _linear_stack_peak(m_eff, res.contact_speed, kf, dev.impactor_mass,
+                              dev.spring_stiffness)  # fmt: skip
+    assert res.peak_force_raw == pytest.approx(peak, rel=0.02)
 
 
 def test_permissible_speed_brackets_the_limit():
@@ -127,9 +138,13 @@ def test_bad_configurations_say_why():
     mech = rmin_torsion()
     with pytest.raises(InputError, match="no impact configuration 'Zz'"):
         MechanismImpactScenario(mechanism=mech, config="Zz")
-    s = MechanismImpactScenario(mechanism=load_mechanism("3rrr").mechanism, config="platform_x")
-    with pytest.raises(WorkspaceError, match="torque-limited workspace"):
-        simulate_mechanism_impact(s)  # 1 m/s: the 3 N m motors cannot follow
+    m3 = load_mechanism("3rrr")
+    far = MechanismImpactConfiguration("far", (0.5, 0.0, 0.0), "platform", 0.0, 0.0)
+    with pytest.raises(WorkspaceError, match="far at contact"):
+        simulate_mechanism_impact(MechanismImpactScenario(mechanism=m3.mechanism, config=far), m3)
+    up = MechanismImpactConfiguration("up", (0.0, 0.0, 0.0), "platform", 1.0, 1.0)
+    with pytest.raises(RMinError, match="up at 1 m/s"):  # the 3 N m motors cannot follow
+        simulate_mechanism_impact(MechanismImpactScenario(mechanism=m3.mechanism, config=up), m3)
 
 
 def test_cli_impact_on_a_mechanism_writes_the_replay(tmp_path, capsys):
@@ -138,7 +153,7 @@ def test_cli_impact_on_a_mechanism_writes_the_replay(tmp_path, capsys):
     from rmin_pin.cli import main
 
     out = tmp_path / "it"
-    argv = ["impact", "--robot", "3rrr", "--config", "platform_x", "--speed", "0.1"]
+    argv = ["impact", "--robot", "3rrr", "--config", "platform_60", "--speed", "0.1"]
     assert main([*argv, "--accel", "2", "--out", str(out)]) == 0
     printed = json.loads(capsys.readouterr().out)
     saved = json.loads((out / "impact.json").read_text())

@@ -98,33 +98,31 @@ class MechanismLine:
         e[:2] = (math.cos(config.theta_e), math.sin(config.theta_e))
         self.origin = np.asarray(config.pose, float)
         self.direction = e
-        self.nodes: dict[int, object] = {}
+        self.nodes: dict[float, object] = {}  # u -> equilibrium
 
-    def _node(self, k: int, near: int | None):
-        if k not in self.nodes:
+    def _node(self, u: float):
+        """The equilibrium at ``origin + u e``, warm-started from the nearest node."""
+        if u not in self.nodes:
+            near = min(self.nodes, key=lambda x: abs(x - u), default=None)
             guess = None if near is None else self.nodes[near].q  # type: ignore[attr-defined]
-            pose = self.origin + k * _SPACING * self.direction
-            self.nodes[k] = contact_equilibrium(self.robot, pose, guess,
-                                                f" {self.config.name}")  # fmt: skip
-        return self.nodes[k]
+            pose = self.origin + u * self.direction
+            self.nodes[u] = contact_equilibrium(self.robot, pose, guess, f" {self.config.name}")
+        return self.nodes[u]
 
     def reference(self, trajectory) -> MechanismReference:
-        """The motor reference of ``trajectory`` (on this line) from the nodes."""
-        s_end = trajectory.law.length
-        u0 = float((trajectory.path.start - self.origin[:2]) @ self.direction[:2])
-        ks = range(math.floor(u0 / _SPACING) - 1, math.ceil((u0 + s_end) / _SPACING) + 2)
-        order = sorted(ks, key=abs)  # from the contact pose outwards, warm-started
-        for k in order:
-            near = min((j for j in self.nodes if abs(j - k) == 1), default=None, key=abs)
-            self._node(k, near)
-        kk = np.array(list(ks))
-        qa = np.unwrap(np.array([self.nodes[k].qa for k in ks]), axis=0)  # type: ignore[attr-defined]
-        spline = CubicSpline(kk * _SPACING - u0, qa, axis=0)
-        k0 = int(np.argmin(np.abs(kk * _SPACING - u0)))
-        # the rest state: the start of the line, solved exactly
-        eq0 = contact_equilibrium(self.robot, self.origin + u0 * self.direction,
-                                  self.nodes[int(kk[k0])].q, f" {self.config.name}")  # type: ignore[attr-defined]  # fmt: skip
-        return MechanismReference(self.robot.name, trajectory, spline, np.array(eq0.q))
+        """The motor reference of ``trajectory`` (on this line) from the nodes: both ends
+        of the path and the grid points between them, solved from the contact pose out."""
+        lo = float((trajectory.path.start - self.origin[:2]) @ self.direction[:2])
+        hi = lo + trajectory.law.length
+        grid = [k * _SPACING for k in range(math.floor(lo / _SPACING) + 1,
+                                             math.ceil(hi / _SPACING))]  # fmt: skip
+        us = sorted({lo, hi, *grid})
+        for u in sorted(us, key=abs):
+            self._node(u)
+        qa = np.unwrap(np.array([self.nodes[u].qa for u in us]), axis=0)  # type: ignore[attr-defined]
+        spline = CubicSpline(np.array(us) - lo, qa, axis=0)
+        q0 = np.array(self.nodes[lo].q)  # type: ignore[attr-defined]  # at rest at the start
+        return MechanismReference(self.robot.name, trajectory, spline, q0)
 
 
 @dataclass(frozen=True, eq=False)

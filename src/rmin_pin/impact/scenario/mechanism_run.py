@@ -13,7 +13,10 @@ data: its name, the output pose at contact, the contact point, ``theta_e``,
 ``theta_c``, the body part and the speed. The built-in ones
 (:func:`impact_configurations`): the paper's Co, Cp, So, Sp (Table 4) for
 ``rmin_torsion`` and any design of the R-Min family as a mechanism; for the 3-RRR,
-impacts at the home pose of the platform and of a distal link in two directions.
+impacts at the home pose of the platform and of distal link 1, each in two directions
+(the gaps between the legs where the platform or that link is the first thing the
+IFMD meets, moving downwards: upwards the 3 N m motors, already at 2.6 N m at home,
+saturate).
 
 The first touch counts as at the intended point when it is on a capsule passing within
 1 mm of that point (the links meeting there). For a mechanism the result's ``qg`` are
@@ -98,13 +101,15 @@ def impact_configurations(mechanism: Mechanism) -> dict[str, MechanismImpactConf
     """The built-in impact configurations of ``mechanism`` (module docstring)."""
     if mechanism.name == "3rrr" and mechanism.output.kind == "pose":
         home = mechanism.home.output
-        se, ne = math.radians(-45.0), math.radians(75.0)  # the gaps beside leg 2
-        out, mid = math.radians(-66.8), math.radians(113.2)
+        rows = (  # name, point, direction [deg] of the motion and of the IFMD axis
+            ("platform_60", "platform", -60.0),  # between legs 1 and 2, downwards
+            ("platform_45", "platform", -45.0),
+            ("distal_53", "distal_1@0.1", -53.1),  # normal to distal link 1, outwards
+            ("distal_40", "distal_1@0.1", -40.0),
+        )
         return {
-            "platform_x": MechanismImpactConfiguration("platform_x", home, "platform", se, se),
-            "platform_z": MechanismImpactConfiguration("platform_z", home, "platform", ne, ne),
-            "distal_x": MechanismImpactConfiguration("distal_x", home, "distal_2@0.1", out, out),
-            "distal_z": MechanismImpactConfiguration("distal_z", home, "distal_2@0.1", mid, mid),
+            n: MechanismImpactConfiguration(n, home, pt, math.radians(d), math.radians(d))
+            for n, pt, d in rows
         }
     urdf = mechanism.urdf
     if 'name="link_23"' in urdf:
