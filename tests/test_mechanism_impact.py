@@ -23,15 +23,15 @@ from rmin_pin.errors import InputError, RMinError, WorkspaceError
 from rmin_pin.impact.contact.ifmd import ifmd_setting
 from rmin_pin.impact.scenario.mechanism_robot import MechanismRobot, MechanismTreePlant
 from rmin_pin.impact.scenario.mechanism_run import (
-    MechanismImpactConfiguration,
     MechanismImpactScenario,
-    impact_configurations,
+    resolve_configuration,
     save_mechanism_impact,
     simulate_mechanism_impact,
 )
 from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
 from rmin_pin.impact.studies.permissible import permissible_speed
 from rmin_pin.mechanism.builtins import from_design, rmin_torsion
+from rmin_pin.mechanism.configurations import ContactConfiguration
 from rmin_pin.mechanism.dynamics import independent_coordinates, mechanism_reduced_dynamics
 from rmin_pin.mechanism.gsm import inverse_gsm
 from rmin_pin.mechanism.loading import load_mechanism
@@ -66,7 +66,7 @@ def test_mechanism_pipeline_matches_the_family_pipeline(design, config):
 
 def test_effective_mass_against_the_tree_plant_and_the_two_mass_prediction():
     mm = load_mechanism("3rrr")
-    cfg = impact_configurations(mm.mechanism)["distal_53"]  # normal to distal link 1
+    cfg = resolve_configuration(mm.mechanism.configuration("distal_normal"))
     q = np.array(inverse_gsm(mm, cfg.pose).q)
     n = np.array([math.cos(cfg.theta_c), math.sin(cfg.theta_c)])
     # (a) m_eff = 1 / (n^T J M^-1 J^T n) on the reduced model of Eq. (19), motors free
@@ -95,7 +95,7 @@ def test_effective_mass_against_the_tree_plant_and_the_two_mass_prediction():
     over = (("restitution", 1.0), ("linear_stiffness", kf))
     dev = ifmd_setting("head", **dict(over))
     res = simulate_mechanism_impact(
-        MechanismImpactScenario(mechanism=mm.mechanism, config="distal_53", speed=0.1,
+        MechanismImpactScenario(mechanism=mm.mechanism, config="distal_normal", speed=0.1,
                                 accel=2.0, ifmd_overrides=over, detector_threshold=1e-4,
                                 t_after=0.05),
         mm,
@@ -136,13 +136,13 @@ def test_saved_replay_is_self_contained(tmp_path):
 
 def test_bad_configurations_say_why():
     mech = rmin_torsion()
-    with pytest.raises(InputError, match="no impact configuration 'Zz'"):
+    with pytest.raises(InputError, match="no configuration 'Zz'"):
         MechanismImpactScenario(mechanism=mech, config="Zz")
     m3 = load_mechanism("3rrr")
-    far = MechanismImpactConfiguration("far", (0.5, 0.0, 0.0), "platform", 0.0, 0.0)
+    far = ContactConfiguration("far", "platform", 0.0, 0.0, output=(0.5, 0.0, 0.0))
     with pytest.raises(WorkspaceError, match="far at contact"):
         simulate_mechanism_impact(MechanismImpactScenario(mechanism=m3.mechanism, config=far), m3)
-    up = MechanismImpactConfiguration("up", (0.0, 0.0, 0.0), "platform", 1.0, 1.0)
+    up = ContactConfiguration("up", "platform", 1.0, 1.0, output=(0.0, 0.0, 0.0))
     with pytest.raises(RMinError, match="up at 1 m/s"):  # the 3 N m motors cannot follow
         simulate_mechanism_impact(MechanismImpactScenario(mechanism=m3.mechanism, config=up), m3)
 
@@ -153,7 +153,7 @@ def test_cli_impact_on_a_mechanism_writes_the_replay(tmp_path, capsys):
     from rmin_pin.cli import main
 
     out = tmp_path / "it"
-    argv = ["impact", "--robot", "3rrr", "--config", "platform_60", "--speed", "0.1"]
+    argv = ["impact", "--robot", "3rrr", "--config", "platform_out", "--speed", "0.1"]
     assert main([*argv, "--accel", "2", "--out", str(out)]) == 0
     printed = json.loads(capsys.readouterr().out)
     saved = json.loads((out / "impact.json").read_text())

@@ -33,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--config",
         default="Co",
         help=f"impact configuration: Table 4 ({', '.join(IMPACT_CONFIGURATIONS)}) or a "
-        "mechanism's (3rrr: platform_60, platform_45, distal_53, distal_40)",
+        "mechanism's (Mechanism.configurations, e.g. 3rrr: platform_out, distal_normal)",
     )
     p.add_argument(
         "--permissible",

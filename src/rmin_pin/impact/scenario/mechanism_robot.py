@@ -6,9 +6,9 @@ named points and their Jacobians, the potential energy, the constrained tree, th
 capsules, and, for the approach, the line, the motor reference, the controller and the
 state at rest. :class:`MechanismRobot` gives these for any planar mechanism:
 
-* **points** (:meth:`MechanismRobot.point`): the mechanism's named points, ``"P"`` (its
-  output point when no point has that name) and ``"frame@s"``, the point ``s`` metres
-  along the x axis of a frame (``"link_22@0.2"``);
+* **points** (:meth:`MechanismRobot.point`): the contact points of
+  :meth:`rmin_pin.mechanism.model.MechanismModel.contact_ref` (named points, ``output``,
+  frames, ``"frame@s"``) and ``"P"``, the output point when no point has that name;
 * **tree** (:class:`MechanismTree`): Pinocchio's constrained dynamics of the opened
   tree under the closures (:class:`rmin_pin.dynamics.constrained.ConstrainedTree`:
   the same Baumgarte stabilisation and proximal solver), the springs' forces
@@ -32,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from rmin_pin.dynamics.constrained import BaumgarteGains, ConstrainedTree
-from rmin_pin.errors import InputError
+from rmin_pin.errors import InputError, ModelError
 from rmin_pin.impact.contact.capsules import LinkCollision, segment_distance
 from rmin_pin.impact.contact.foam import Face, Segments
 from rmin_pin.impact.scenario.plants import TreePlant
@@ -81,25 +81,13 @@ class MechanismRobot:
         if ref is not None:
             return ref
         mm = self.mm
-        if name in mm.points:
-            ref = mm.points[name]
-        elif name == "P":
-            ref = mm.output_point
-        elif mm.model.existFrame(name):  # a frame's origin ("platform")
-            ref = mm._point(name, (0.0, 0.0), f"point {name!r}")
-        elif len(name) == 3 and name[0] == "O" and mm.model.existFrame(f"link_{name[1:]}"):
-            ref = mm._point(f"link_{name[1:]}", (0.0, 0.0), f"point {name!r}")  # O23: link_23
-        elif "@" in name:
-            frame, _, s = name.partition("@")
-            try:
-                ref = mm._point(frame, (float(s), 0.0), f"point {name!r}")
-            except ValueError as exc:
-                raise InputError(f"{self.name}: point {name!r} is not 'frame@metres'") from exc
+        if name == "P" and name not in mm.points:
+            ref = mm.output_point  # the paper's end effector: the output
         else:
-            raise InputError(
-                f"{self.name}: no point {name!r}; named points: {', '.join(mm.points)}, "
-                "P (the output) or frame@s"
-            )
+            try:
+                ref = mm.contact_ref(name)
+            except ModelError as exc:
+                raise InputError(str(exc)) from exc
         self._refs[name] = ref
         return ref
 

@@ -8,15 +8,12 @@ computed-torque controller. The contact physics (foam law, strips, IFMD, impacto
 the family's, evaluated on the capsules with their Jacobians
 (:class:`rmin_pin.impact.contact.model.ReferenceContact`).
 
-An **impact configuration** of a mechanism (:class:`MechanismImpactConfiguration`) is
-data: its name, the output pose at contact, the contact point, ``theta_e``,
-``theta_c``, the body part and the speed. The built-in ones
-(:func:`impact_configurations`): the paper's Co, Cp, So, Sp (Table 4) for
-``rmin_torsion`` and any design of the R-Min family as a mechanism; for the 3-RRR,
-impacts at the home pose of the platform and of distal link 1, each in two directions
-(the gaps between the legs where the platform or that link is the first thing the
-IFMD meets, moving downwards: upwards the 3 N m motors, already at 2.6 N m at home,
-saturate).
+An **impact configuration** of a mechanism is data of its description
+(:class:`rmin_pin.mechanism.configurations.ContactConfiguration`, ``Mechanism.configurations``:
+the paper's Co, Cp, So, Sp for ``rmin_torsion`` and the family's designs, the 3-RRR's
+platform and distal-link impacts at home). The approach is the straight line in output
+space through the pose at contact along ``theta_e`` (a pose output keeps its angle);
+``theta_c`` is the IFMD axis.
 
 The first touch counts as at the intended point when it is on a capsule passing within
 1 mm of that point (the links meeting there). For a mechanism the result's ``qg`` are
@@ -25,7 +22,6 @@ the tree coordinates (the mechanism's Pinocchio model, :attr:`MechanismRobot.coo
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
@@ -39,48 +35,32 @@ from rmin_pin.impact.scenario.mechanism_control import contact_equilibrium
 from rmin_pin.impact.scenario.mechanism_robot import MechanismRobot, MechanismTreePlant
 from rmin_pin.impact.scenario.result import ImpactResult
 from rmin_pin.impact.scenario.run import ImpactScenario, ImpactSetup, impact_run
+from rmin_pin.mechanism.configurations import ContactConfiguration
 from rmin_pin.mechanism.description import Mechanism
 from rmin_pin.mechanism.model import MechanismModel
-from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 
 __all__ = [
-    "MechanismImpactConfiguration",
+    "ApproachConfiguration",
     "MechanismImpactScenario",
     "MechanismImpactSetup",
-    "impact_configurations",
+    "resolve_configuration",
     "simulate_mechanism_impact",
     "save_mechanism_impact",
 ]
 
 
 @dataclass(frozen=True)
-class MechanismImpactConfiguration:
-    """An impact configuration of a mechanism (module docstring).
-
-    Attributes
-    ----------
-    name : str
-    pose : tuple of float
-        Output at contact ``(x, z)`` or ``(x, z, phi)`` [m, rad].
-    point : str
-        The intended contact point (a named point, a frame, ``Oij`` or ``frame@s``).
-    theta_e : float
-        Direction of the output's velocity in (x, z) [rad].
-    theta_c : float
-        Direction of the IFMD axis [rad].
-    body : str
-        Body part (Table 3).
-    speed : float
-        Output speed at contact [m/s].
-    """
+class ApproachConfiguration:
+    """A mechanism's configuration resolved for the approach: the output ``pose`` at
+    contact (from the configuration's output or, by the forward GSM, its motor angles),
+    the contact ``point``, ``theta_e`` (the output's direction of motion on the approach
+    line) and ``theta_c`` (the IFMD axis) [m, rad]."""
 
     name: str
     pose: tuple[float, ...]
     point: str
     theta_e: float
     theta_c: float
-    body: str = "head"
-    speed: float = 1.0
 
     @property
     def p(self) -> tuple[float, float]:
@@ -88,42 +68,28 @@ class MechanismImpactConfiguration:
         return (float(self.pose[0]), float(self.pose[1]))
 
 
-def _paper(distal: str) -> dict[str, MechanismImpactConfiguration]:
-    """Table 4's four rows with the distal contact point ``distal``."""
-    out = {}
-    for name, c in IMPACT_CONFIGURATIONS.items():
-        point = distal if c.on_distal_arm else "P"
-        out[name] = MechanismImpactConfiguration(name, c.p, point, c.theta_e, c.theta_c)
-    return out
+def resolve_configuration(
+    config: ContactConfiguration, mm: MechanismModel | None = None
+) -> ApproachConfiguration:
+    """The approach view of ``config`` (``mm`` needed only for motor angles)."""
+    pose = config.output
+    if pose is None:
+        if mm is None:
+            raise InputError(f"configuration {config.name!r} gives motor angles: pass the model")
+        from rmin_pin.mechanism.gsm import forward_gsm
 
-
-def impact_configurations(mechanism: Mechanism) -> dict[str, MechanismImpactConfiguration]:
-    """The built-in impact configurations of ``mechanism`` (module docstring)."""
-    if mechanism.name == "3rrr" and mechanism.output.kind == "pose":
-        home = mechanism.home.output
-        rows = (  # name, point, direction [deg] of the motion and of the IFMD axis
-            ("platform_60", "platform", -60.0),  # between legs 1 and 2, downwards
-            ("platform_45", "platform", -45.0),
-            ("distal_53", "distal_1@0.1", -53.1),  # normal to distal link 1, outwards
-            ("distal_40", "distal_1@0.1", -40.0),
-        )
-        return {
-            n: MechanismImpactConfiguration(n, home, pt, math.radians(d), math.radians(d))
-            for n, pt, d in rows
-        }
-    urdf = mechanism.urdf
-    if 'name="link_23"' in urdf:
-        return _paper("O23")
-    if 'name="link_22"' in urdf:
-        return _paper("link_22@0.2")
-    return {}
+        q = np.asarray(forward_gsm(mm, config.actuated).q)
+        mm.kinematics(q)
+        pose = tuple(float(v) for v in mm.output(q)[0])
+    return ApproachConfiguration(config.name, tuple(pose), config.point, config.theta_e,
+                                 config.theta_c)  # fmt: skip
 
 
 @dataclass(frozen=True)
 class MechanismImpactScenario(ImpactScenario):
     """An impact scenario of a mechanism: :class:`ImpactScenario`'s settings with
     ``mechanism`` (a description) and ``config`` its configuration (a name of
-    :func:`impact_configurations` or a :class:`MechanismImpactConfiguration`).
+    ``Mechanism.configurations`` or a :class:`ContactConfiguration`).
 
     ``held``: the passive joints of the encoder estimate (default the torsion springs'
     joints at rest, :class:`MechanismRobot`). ``contact``: ``"reference"`` (the capsule
@@ -133,6 +99,7 @@ class MechanismImpactScenario(ImpactScenario):
     mechanism: Mechanism | None = None
     held: tuple[tuple[str, float], ...] | None = None
     contact: str = "reference"
+    config: str | ContactConfiguration = "Co"  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         if not isinstance(self.mechanism, Mechanism):
@@ -165,17 +132,16 @@ class MechanismImpactScenario(ImpactScenario):
     def design(self):
         return None  # a mechanism, not a design of the family
 
-    def configuration(self) -> MechanismImpactConfiguration:  # type: ignore[override]
-        if isinstance(self.config, MechanismImpactConfiguration):
+    def contact_configuration(self) -> ContactConfiguration:
+        """The mechanism's configuration (by name, or the one given)."""
+        if isinstance(self.config, ContactConfiguration):
             return self.config
         assert self.mechanism is not None
-        known = impact_configurations(self.mechanism)
-        if self.config not in known:
-            raise InputError(
-                f"{self.mechanism.name} has no impact configuration {self.config!r}; "
-                f"configurations: {', '.join(known) or 'none'}"
-            )
-        return known[str(self.config)]
+        return self.mechanism.configuration(str(self.config))
+
+    def configuration(self) -> ApproachConfiguration:  # type: ignore[override]
+        """The configuration resolved for the approach (:func:`resolve_configuration`)."""
+        return resolve_configuration(self.contact_configuration())
 
     @property
     def key(self) -> str:
@@ -185,7 +151,7 @@ class MechanismImpactScenario(ImpactScenario):
     def as_dict(self) -> dict:
         out = {f.name: getattr(self, f.name) for f in fields(self)
                if f.name not in ("mechanism", "robot_model", "config")}  # fmt: skip
-        c = self.configuration()
+        c = self.contact_configuration()
         out.update(robot=self.robot_name, mechanism_hash=self.design_hash, key=self.key,
                    config={f.name: getattr(c, f.name) for f in fields(c)},
                    ifmd_overrides=[list(kv) for kv in self.ifmd_overrides],
@@ -205,12 +171,12 @@ class MechanismImpactSetup(ImpactSetup):
         robot = MechanismRobot(mm, scenario.held)
         self.mech = robot
         self.robot = robot  # type: ignore[assignment]  # the adapter in Robot's role
-        self.config = scenario.configuration()  # type: ignore[assignment]
+        cfg = resolve_configuration(scenario.contact_configuration(), mm)
+        self.config = cfg  # type: ignore[assignment]
         self.plant = MechanismTreePlant(robot)
         self.geometry = robot.geometry  # type: ignore[assignment]
-        self.target = scenario.configuration().point
+        self.target = cfg.point
         robot.point_ref(self.target)  # an unknown point fails here
-        cfg = scenario.configuration()
         contact_equilibrium(robot, cfg.pose, what=f" {cfg.name} at contact")
 
     def arm_normal(self, q: np.ndarray) -> float:
