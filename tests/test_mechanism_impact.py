@@ -128,6 +128,11 @@ def test_saved_replay_is_self_contained(tmp_path):
     data = json.loads(js.read_text())
     assert data["mechanism"]["hash"] == mech.mechanism_hash
     assert data["mechanism"]["urdf"] == mech.urdf and "closures" in data["mechanism"]["yaml"]
+    folder = tmp_path / "replayed"  # the record alone rebuilds the mechanism, same hash
+    folder.mkdir()
+    (folder / f"{mech.name}.urdf").write_text(data["mechanism"]["urdf"])
+    (folder / f"{mech.name}.yaml").write_text(data["mechanism"]["yaml"])
+    assert load_mechanism(folder).mechanism_hash == mech.mechanism_hash
     series = np.load(npz)
     assert series["q"].shape == (series["t"].size, len(data["joint_names"]))
     dev = ifmd_setting("head")
