@@ -61,6 +61,8 @@ def test_mechanism_pipeline_matches_the_family_pipeline(design, config):
     family = simulate_impact(ImpactScenario(robot=design, config=config))
     assert ours.peak_force == pytest.approx(family.peak_force, rel=PIPELINE_RTOL)
     assert ours.placement.first_link == family.placement.first_link
+    # the normal to the arm O22 -> P at the crossing of p(tc), from the two plants' states
+    assert ours.placement.arm_normal == pytest.approx(family.placement.arm_normal, abs=1e-6)
     assert ours.ee_speed == pytest.approx(1.0, rel=0.02)
 
 

@@ -131,12 +131,12 @@ def run_mechanism_impact(mm, args: argparse.Namespace) -> int:
     )
     from rmin_pin.viz.plots_impact import plot_force_profile
 
-    if args.plant != "tree" or args.model != "default" or args.orientation != "table":
+    if args.plant != "tree" or args.model != "default":
         raise InputError("a mechanism's impact runs the default model on its tree plant "
-                         "with the configuration's theta_c (--plant, --model, --orientation)")
+                         "(--plant, --model)")
     scenario = MechanismImpactScenario(
         mechanism=mm.mechanism, config=args.config, body=args.body, speed=args.speed,
-        accel=args.accel, ifmd_overrides=tuple(_overrides(args)),
+        accel=args.accel, orientation=args.orientation, ifmd_overrides=tuple(_overrides(args)),
         detector_threshold=math.radians(args.detector_deg),
         **({} if args.dt_contact is None else {"dt_contact": args.dt_contact}),
     )  # fmt: skip

@@ -35,7 +35,7 @@ from rmin_pin.impact.scenario.mechanism_control import contact_equilibrium
 from rmin_pin.impact.scenario.mechanism_robot import MechanismRobot, MechanismTreePlant
 from rmin_pin.impact.scenario.result import ImpactResult
 from rmin_pin.impact.scenario.run import ImpactScenario, ImpactSetup, impact_run
-from rmin_pin.mechanism.configurations import ContactConfiguration
+from rmin_pin.mechanism.configurations import ContactConfiguration, arm_normal
 from rmin_pin.mechanism.description import Mechanism
 from rmin_pin.mechanism.model import MechanismModel
 
@@ -107,6 +107,11 @@ class MechanismImpactScenario(ImpactScenario):
         if self.contact != "reference":
             raise InputError(
                 "a mechanism's contact is evaluated on its capsules: contact='reference'"
+            )
+        if self.orientation == "normal" and self.contact_configuration().arm is None:
+            raise InputError(
+                f"configuration {self.contact_configuration().name!r} names no arm: "
+                "orientation='normal' needs one"
             )
         if self.plant != "tree":
             raise InputError("a mechanism's impact plant is its constrained tree: plant='tree'")
@@ -180,8 +185,12 @@ class MechanismImpactSetup(ImpactSetup):
         contact_equilibrium(robot, cfg.pose, what=f" {cfg.name} at contact")
 
     def arm_normal(self, q: np.ndarray) -> float:
-        """A mechanism has no distal arm of leg 2: the configuration's theta_c."""
-        return float(self.config.theta_c)
+        """Normal to the configuration's ``arm`` at ``q`` (``b - a`` turned by +90 deg,
+        :func:`rmin_pin.mechanism.configurations.arm_normal`); without an arm, theta_c."""
+        arm = self.s.contact_configuration().arm  # type: ignore[attr-defined]
+        if arm is None:
+            return float(self.config.theta_c)
+        return arm_normal(self.mech.point(arm[0], q), self.mech.point(arm[1], q))
 
     def allowed_links(self, q: np.ndarray) -> tuple[str, ...]:
         """The capsules passing within 1 mm of the intended point."""
