@@ -145,6 +145,10 @@ def test_bad_configurations_say_why():
     mech = rmin_torsion()
     with pytest.raises(InputError, match="no configuration 'Zz'"):
         MechanismImpactScenario(mechanism=mech, config="Zz")
+    from rmin_pin.impact.scenario.robot_model import RobotModelOptions
+
+    with pytest.raises(InputError, match="takes only robot_model.torque_limit"):
+        MechanismImpactScenario(mechanism=mech, robot_model=RobotModelOptions(joint_viscous=0.1))
     m3 = load_mechanism("3rrr")
     far = ContactConfiguration("far", "platform", 0.0, 0.0, output=(0.5, 0.0, 0.0))
     with pytest.raises(WorkspaceError, match="far at contact"):

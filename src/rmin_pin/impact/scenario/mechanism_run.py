@@ -34,6 +34,7 @@ from rmin_pin.impact.contact.ifmd import ifmd_setting
 from rmin_pin.impact.scenario.mechanism_control import contact_equilibrium
 from rmin_pin.impact.scenario.mechanism_robot import MechanismRobot, MechanismTreePlant
 from rmin_pin.impact.scenario.result import ImpactResult
+from rmin_pin.impact.scenario.robot_model import RobotModelOptions
 from rmin_pin.impact.scenario.run import ImpactScenario, ImpactSetup, impact_run
 from rmin_pin.mechanism.configurations import ContactConfiguration, arm_normal
 from rmin_pin.mechanism.description import Mechanism
@@ -112,6 +113,12 @@ class MechanismImpactScenario(ImpactScenario):
             raise InputError(
                 f"configuration {self.contact_configuration().name!r} names no arm: "
                 "orientation='normal' needs one"
+            )
+        default = replace(RobotModelOptions(), torque_limit=self.robot_model.torque_limit)
+        if self.robot_model != default:
+            raise InputError(
+                "a mechanism's impact model takes only robot_model.torque_limit: friction, "
+                "drive lag, encoders, latency and link compliance are the R-Min family's"
             )
         if self.plant != "tree":
             raise InputError("a mechanism's impact plant is its constrained tree: plant='tree'")
