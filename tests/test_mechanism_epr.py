@@ -114,16 +114,23 @@ def test_the_bare_folder_round_trips_through_rmin_pin_urdf_files(tmp_path):
 @pytest.mark.parametrize(
     ("yaml_text", "urdf_edit", "message"),
     [
-        ("closed_loop: [['tip_1', 'tip_2']]\ntype: ['6d']\nname_mot: ['mot']\n", None, "'6d'"),
+        (
+            "closed_loop: [['tip_1', 'tip_2']]\ntype: ['6d']\nname_mot: ['mot']\n",
+            None,
+            "the loops leave 1 degree(s) of freedom for 2 motors",
+        ),
         (
             "closed_loop: [['tip_1', 'tip_2']]\ntype: ['3d']\nname_mot: ['nothing']\n",
             None,
             "selects the joints []",
         ),
-        (EPR_YAML + "joint_name: ['free1']\njoint_type: ['SPHERICAL']\n", None, "joint_name"),
+        (
+            EPR_YAML + "joint_name: ['free1']\njoint_type: ['SPHERICAL']\n",
+            None,
+            "joint_type turns joint 'free1' into a SPHERICAL joint",
+        ),
         (EPR_YAML + "extra: 1\n", None, "unknown keys ['extra']"),
         (EPR_YAML, ('"effector"', '"hand"'), "no end-effector frame"),
-        (EPR_YAML, ("</robot>", TILT + "</robot>"), "a planar mechanism of the plane normal to"),
     ],
 )
 def test_a_bare_epr_folder_is_refused_in_one_line(tmp_path, yaml_text, urdf_edit, message):

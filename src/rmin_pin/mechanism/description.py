@@ -35,8 +35,10 @@ __all__ = [
     "Mechanism",
 ]
 
-#: Loop-closure types understood by the core (a planar point coincidence: 2 rows).
-CLOSURE_TYPES = ("planar_point",)
+#: Loop-closure types understood by the core: a planar point coincidence (2 rows) and a
+#: planar weld (the points coincide and the frames keep their relative orientation: 3 rows).
+CLOSURE_TYPES = ("planar_point", "planar_weld")
+_CLOSURE_ROWS = {"planar_point": 2, "planar_weld": 3}
 #: Output kinds: a point ``(x, z)`` (two motors) or a pose ``(x, z, phi)`` (three).
 OUTPUT_KINDS = {"point": 2, "pose": 3}
 
@@ -70,7 +72,9 @@ class Closure:
     frame1, frame2 : str
         Frames of the URDF (the offsets are in their local (x, z) axes) [m].
     type : str
-        ``"planar_point"``: the (x, z) coordinates coincide, 2 rows of phi (Eq. 1).
+        ``"planar_point"``: the (x, z) coordinates coincide, 2 rows of phi (Eq. 1);
+        ``"planar_weld"``: they coincide and the two frames turn together (an
+        example-parallel-robots ``'6d'`` pair in its plane), 3 rows.
     """
 
     name: str
@@ -95,7 +99,7 @@ class Closure:
     @property
     def rows(self) -> int:
         """Number of rows of phi it adds."""
-        return 2
+        return _CLOSURE_ROWS[self.type]
 
 
 @dataclass(frozen=True)

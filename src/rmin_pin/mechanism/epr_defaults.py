@@ -1,15 +1,24 @@
 """A bare example-parallel-robots folder (URDF + ``robot.yaml``, no ``rmin_pin`` keys)
 as a mechanism, with documented defaults (``docs/mechanisms.md``).
 
-The convention's YAML says the loops (``closed_loop``, ``type``) and the motors
-(``name_mot``); the rest is taken as follows:
+The convention's YAML says the loops (``closed_loop``, ``type``), the motors
+(``name_mot``) and joints replaced at load time (``joint_name``, ``joint_type``); the
+rest is taken as follows:
 
-* the closures: each ``'3d'`` pair is a planar point closure of the two frames; a
-  ``'6d'`` pair (the frames welded) is refused;
+* the plane: the tree must be planar (every revolute axis along one normal, every
+  prismatic axis in the plane; else ``ModelError`` naming the joint out of it); its
+  plane is mapped to (x, z) by a fixed rotation recorded in the URDF
+  (:mod:`rmin_pin.mechanism.epr_plane`), gravity is its in-plane part;
+* the closures (:data:`EPR_CLOSURES`): a ``'3d'`` pair (point contact) is a planar
+  point closure (2 rows), a ``'6d'`` pair (the frames welded) a planar weld (3 rows);
+  both frames must share their coordinate across the plane (else the loop never
+  closes); the idle pivots of welds are locked (:func:`~rmin_pin.mechanism.epr_plane.idle_pivots`);
+* ``joint_type: FIXED`` locks the joint at 0, as the convention's loader does; the other
+  replacements (``SPHERICAL``, ``UJOINT_*``) are not planar and refused;
 * the actuated joints: those whose name contains a ``name_mot`` entry (the
   convention's rule), in the order of ``name_mot``;
-* the output: the frame named ``effector`` (else ``end_effector``), a point ``(x, z)``
-  for two motors and a pose ``(x, z, phi)`` for three; none: ``ModelError`` naming the
+* the output: the first frame of :data:`EFFECTOR_FRAMES`, a point ``(x, z)`` for two
+  motors and a pose ``(x, z, phi)`` for three; none: ``ModelError`` naming the
   ``rmin_pin.output`` key to add;
 * the home pose: the loops closed from the URDF's zero configuration (Gauss-Newton,
   minimum-norm steps), the output there;
@@ -18,12 +27,8 @@ The convention's YAML says the loops (``closed_loop``, ``type``) and the motors
   joint, else the closure point on its body), ``cross2(B - A, C - A)`` keeps its home
   sign (an orientation condition of named points A, B, C, the joints' frames); a joint
   within 0.05 rad of straight at home, or whose parent is the base, gets none;
-* no springs, no stops, no motor torque limit, gravity 9.81 m/s² along -z;
+* no springs, no stops, no motor torque limit;
 * the name: the folder's (the convention names every file ``robot``).
-
-Only planar mechanisms of the (x, z) plane load: every revolute axis along ±y, every
-prismatic axis in (x, z). Another robot is refused in one line saying which joint
-leaves the plane, or which plane it moves in.
 """
 
 from __future__ import annotations
@@ -44,55 +49,46 @@ from rmin_pin.mechanism.description import (
     Output,
     WorkingMode,
 )
-from rmin_pin.mechanism.model import JOINT_KINDS, MechanismModel
-from rmin_pin.robots.epr import EPR_KEYS, EPR_POINT_TYPE, parse_epr
+from rmin_pin.mechanism.epr_plane import (
+    PlaneMap,
+    find_plane,
+    idle_pivots,
+    lock_joints,
+    map_to_xz,
+    out_of_plane_gap,
+    plane_rotation,
+    prepare_urdf,
+)
+from rmin_pin.mechanism.model import MechanismModel
+from rmin_pin.robots.epr import EPR_KEYS, parse_epr
 
-__all__ = ["EFFECTOR_FRAMES", "bare_epr_mechanism", "check_xz_plane"]
+__all__ = ["EFFECTOR_FRAMES", "EPR_CLOSURES", "bare_epr_mechanism"]
 
 #: Frame names taken as the output, in order of preference.
-EFFECTOR_FRAMES = ("effector", "end_effector")
+EFFECTOR_FRAMES = (
+    "effector",
+    "end_effector",
+    "end_effector_frame",
+    "effector_frame",
+    "eff",
+    "ee",
+    "tool0",
+    "tcp",
+)
+#: The convention's closure types and the planar closure each becomes (a new type of
+#: the convention is refused, naming it, until it is given a planar meaning here).
+EPR_CLOSURES = {"3d": "planar_point", "6d": "planar_weld"}
+#: The convention's joint replacement that stays planar.
+EPR_FIXED = "FIXED"
 _SIDE_MARGIN = 0.05  #: [rad] an elbow this close to straight at home gets no side
-_AXIS_TOL = 1e-9
+_GAP_TOL = 1e-7  #: [m] closure frames this far apart across the plane never close
 
 
-def check_xz_plane(model: pin.Model, source: str) -> None:
-    """ModelError in one line unless every joint moves in the (x, z) plane."""
-    data = model.createData()
-    pin.forwardKinematics(model, data, pin.neutral(model))
-    revolute: list[tuple[str, np.ndarray]] = []
-    for jid in range(1, model.njoints):
-        joint = model.joints[jid]
-        name, short = model.names[jid], joint.shortname()
-        if short not in JOINT_KINDS:
-            raise ModelError(
-                f"{source}: not a planar mechanism: joint {name!r} is {short}, "
-                "neither revolute nor prismatic"
-            )
-        kind, local = JOINT_KINDS[short]
-        axis = data.oMi[jid].rotation @ np.array(
-            local if local is not None else joint.extract().axis, float
-        )
-        if kind == "revolute":
-            revolute.append((name, axis))
-        elif abs(axis[1]) > _AXIS_TOL:
-            raise ModelError(
-                f"{source}: not a planar mechanism of (x, z): prismatic joint {name!r} "
-                f"has axis {axis.round(3).tolist()}"
-            )
-    if not revolute:
-        return
-    name0, a0 = revolute[0]
-    for name, a in revolute[1:]:
-        if np.linalg.norm(np.cross(a, a0)) > 1e-6:
-            raise ModelError(
-                f"{source}: not a planar mechanism: revolute joint {name!r} has axis "
-                f"{a.round(3).tolist()}, {name0!r} has {a0.round(3).tolist()}"
-            )
-    if abs(abs(a0[1]) - 1.0) > 1e-6:
-        raise ModelError(
-            f"{source}: a planar mechanism of the plane normal to {a0.round(3).tolist()}: "
-            "rmin_pin's mechanisms move in (x, z) (revolute axes along ±y)"
-        )
+def _build(urdf: str, source: str) -> pin.Model:
+    try:
+        return pin.buildModelFromXML(urdf)
+    except Exception as exc:  # pinocchio raises ValueError/RuntimeError
+        raise ModelError(f"{source}: the URDF does not load: {exc}") from exc
 
 
 def _effector(model: pin.Model, source: str) -> str:
@@ -158,36 +154,67 @@ def _elbows(mm: MechanismModel, q: np.ndarray, closures) -> tuple[list, list]:
     return list(points.values()), modes
 
 
-def bare_epr_mechanism(text: str, urdf: str, name: str, source: str) -> Mechanism:
-    """The mechanism of a bare example-parallel-robots YAML (see the module docstring).
+def planar_epr_tree(
+    text: str, urdf: str, source: str
+) -> tuple[str, PlaneMap, tuple[Closure, ...], tuple[str, ...], float]:
+    """The mapped (x, z) URDF, its plane map, closures and actuated joints and the
+    gravity of a bare example-parallel-robots YAML (see the module docstring).
 
     Raises
     ------
     ModelError
-        In one line: an unknown key, a ``'6d'`` pair, replaced joints, a robot that is
-        not planar in (x, z), no motor or no effector frame, loops that do not close.
+        In one line: an unknown key, a replacement that is not planar, a mimic joint,
+        a tree that is not planar (naming the joint), an unknown frame, closure frames
+        apart across the plane, no motor.
     """
     epr = parse_epr(text, source)
     data = yaml.safe_load(text)
     unknown = [k for k in data if k not in EPR_KEYS]
     if unknown:
         raise ModelError(f"{source}: unknown keys {unknown} (known: {', '.join(EPR_KEYS)})")
-    if epr.joint_name or epr.joint_type:
-        raise ModelError(
-            f"{source}: joint_name turns {len(epr.joint_name)} joints "
-            f"({', '.join(epr.joint_name[:3])}{', ...' if len(epr.joint_name) > 3 else ''}) "
-            f"into {sorted(set(epr.joint_type))} at load time: not a planar mechanism"
-        )
-    try:
-        model = pin.buildModelFromXML(urdf)
-    except Exception as exc:  # pinocchio raises ValueError/RuntimeError
-        raise ModelError(f"{source}: the URDF does not load: {exc}") from exc
-    check_xz_plane(model, source)
-    for k, (pair, kind) in enumerate(zip(epr.closed_loop, epr.type, strict=True)):
-        if kind != EPR_POINT_TYPE:
+    for joint, kind in zip(epr.joint_name, epr.joint_type, strict=True):
+        if kind.upper() != EPR_FIXED:
             raise ModelError(
-                f"{source}: closed_loop pair {k} {list(pair)} is {kind!r} (the frames "
-                f"welded): a planar loop closes here with a {EPR_POINT_TYPE!r} point contact"
+                f"{source}: not a planar mechanism: joint_type turns joint {joint!r} into "
+                f"a {kind} joint ({len(epr.joint_name)} replacements; only {EPR_FIXED} "
+                "stays planar)"
+            )
+    fixed = tuple(epr.joint_name)
+    for k, kind in enumerate(epr.type):
+        if kind not in EPR_CLOSURES:
+            raise ModelError(
+                f"{source}: closed_loop pair {k} has type {kind!r}: no planar closure "
+                f"for it (known: {', '.join(EPR_CLOSURES)})"
+            )
+    tree, unbounded = prepare_urdf(urdf, source, fixed)
+    original = _build(tree, source)
+    for pair in epr.closed_loop:
+        for f in pair:
+            if not original.existFrame(f):
+                raise ModelError(f"{source}: closed_loop frame {f!r} is not in the URDF")
+    normal = find_plane(original, source)
+    R, gravity = plane_rotation(normal, original.gravity.linear)
+    closures = tuple(
+        Closure(f"loop{k + 1}", a, b, EPR_CLOSURES[kind])
+        for k, ((a, b), kind) in enumerate(zip(epr.closed_loop, epr.type, strict=True))
+    )
+    pm = PlaneMap(tuple(map(tuple, R)), tuple(R[1]), gravity, fixed, unbounded)
+    mapped = map_to_xz(tree, pm, source)
+    used = {f for pair in epr.closed_loop for f in pair} | set(EFFECTOR_FRAMES)
+    welds = [(c.frame1, c.frame2) for c in closures if c.type == "planar_weld"]
+    idle = idle_pivots(_build(mapped, source), welds, used)
+    if idle:
+        locked = tuple(b for _, b in idle)
+        tree = lock_joints(tree, locked, tuple(v for pair in idle for v in pair))
+        pm = PlaneMap(pm.rotation, pm.normal, gravity, fixed + locked, unbounded)
+        mapped = map_to_xz(tree, pm, source)
+    model = _build(mapped, source)
+    for k, (a, b) in enumerate(epr.closed_loop):
+        gap = out_of_plane_gap(model, a, b)
+        if gap > _GAP_TOL:
+            raise ModelError(
+                f"{source}: closed_loop pair {k} {[a, b]}: the frames are {gap:.3g} m "
+                "apart across the plane of motion: no planar motion closes it"
             )
     joints = [model.names[j] for j in range(1, model.njoints)]
     actuated = tuple(j for m in epr.name_mot for j in joints if m in j)
@@ -196,13 +223,27 @@ def bare_epr_mechanism(text: str, urdf: str, name: str, source: str) -> Mechanis
             f"{source}: name_mot {list(epr.name_mot)} selects the joints {list(actuated)}: "
             "each motor once, at least one"
         )
+    return mapped, pm, closures, actuated, gravity
+
+
+def bare_epr_mechanism(text: str, urdf: str, name: str, source: str) -> Mechanism:
+    """The mechanism of a bare example-parallel-robots YAML (see the module docstring).
+
+    Raises
+    ------
+    ModelError
+        In one line: as :func:`planar_epr_tree`, or no effector frame, more than three
+        motors, loops that do not close.
+    """
+    urdf, _, closures, actuated, gravity = planar_epr_tree(text, urdf, source)
+    model = _build(urdf, source)
     if len(actuated) not in (2, 3):
         raise ModelError(
             f"{source}: {len(actuated)} motors: the default output is a point (2 motors) "
             "or a pose (3): give rmin_pin.output"
         )
     output = Output("point" if len(actuated) == 2 else "pose", _effector(model, source))
-    closures = tuple(Closure(f"loop{k + 1}", a, b) for k, (a, b) in enumerate(epr.closed_loop))
+    joints = [model.names[j] for j in range(1, model.njoints)]
     zero = tuple((j, 0.0) for j in joints)
     draft = Mechanism(
         name=name,
@@ -211,9 +252,17 @@ def bare_epr_mechanism(text: str, urdf: str, name: str, source: str) -> Mechanis
         actuated=actuated,
         output=output,
         home=Home((0.0,) * output.size, zero),
+        gravity=gravity,
     )
     mm = MechanismModel(draft)
     q = _close(mm, source)
+    _, J, _ = mm.closure(q)
+    dof = mm.n - int(np.linalg.matrix_rank(J, tol=1e-9))
+    if dof < len(actuated):
+        raise ModelError(
+            f"{source}: the loops leave {dof} degree(s) of freedom for {len(actuated)} "
+            f"motors {list(actuated)}: over-actuated (a weld where a pivot is meant?)"
+        )
     points, modes = _elbows(mm, q, closures)
     mm.kinematics(q)
     y, _ = mm.output(q)
@@ -226,4 +275,5 @@ def bare_epr_mechanism(text: str, urdf: str, name: str, source: str) -> Mechanis
         home=Home(tuple(float(v) for v in y), tuple(zip(joints, q.tolist(), strict=True))),
         points=tuple(points),
         working_mode=WorkingMode(orientations=tuple(modes)),
+        gravity=gravity,
     )

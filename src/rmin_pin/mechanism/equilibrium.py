@@ -86,8 +86,8 @@ class MechanismEquilibrium:
     output : numpy.ndarray
         The output ``(x, z)`` or ``(x, z, phi)``.
     lam : numpy.ndarray
-        Closure multipliers (2 per closure) [N]: ``-lam_k`` is the force on the point
-        ``frame1`` of closure k.
+        Closure multipliers (2 per closure [N], then 1 per weld [N m]): ``-lam_k`` is
+        the force on the point ``frame1`` of closure k.
     motor_torques : numpy.ndarray
         ``tau = grad_qa L`` [N m or N].
     stable : bool

@@ -4,8 +4,9 @@
 with Pinocchio, checks the description against it (every name, every joint planar), and
 evaluates, at tree coordinates ``q``:
 
-* the closure residual ``phi(q)`` (2 rows per planar point closure, Eq. 1), its
-  Jacobian and the Hessian contracted with multipliers ``lam . d2 phi``;
+* the closure residual ``phi(q)`` (2 rows per closure, Eq. 1, then one orientation
+  row per planar weld), its Jacobian and the Hessian contracted with multipliers
+  ``lam . d2 phi`` (the orientation rows are linear in ``q``: no Hessian);
 * the potential energy ``U`` (gravity, by Pinocchio, plus the springs), its gradient
   and Hessian (gravity by ``computeGeneralizedGravityDerivatives``);
 * the output ``y(q)`` (a point or a pose) and its Jacobian.
@@ -116,7 +117,8 @@ class MechanismModel:
             )
             for c in mechanism.closures
         ]
-        self.m = 2 * len(self.closure_points)
+        self._weld_rows()
+        self.m = 2 * len(self.closure_points) + len(self.welds)
         out = mechanism.output
         self.output_point = self._point(out.frame, out.offset, "output")
         self.points = {
@@ -256,6 +258,36 @@ class MechanismModel:
                 mask[model.joints[s].idx_v] = 1.0
         return PointRef(fid, joint, local, mask)
 
+    def _weld_rows(self) -> None:
+        """The orientation rows of the planar welds (after the 2 point rows of every
+        closure): ``phi = Theta_a - Theta_b + d``, the angle of ``R_a R_b^T`` about -y,
+        linear in ``q`` (``A = w (mask_a - mask_b)``, a constant Jacobian, no Hessian).
+        ``d`` is the angle of ``F_a F_b^T`` at ``q = 0``, which must turn about y: two
+        frames whose relative rotation leaves the plane can never be welded by a planar
+        motion (ModelError)."""
+        model = self.model
+        R0 = neutral_rotations(model)
+        self.welds: list[tuple[PointRef, PointRef]] = []
+        rows, d = [], []
+        for c, (a, b) in zip(self.mechanism.closures, self.closure_points, strict=True):
+            if c.type != "planar_weld":
+                continue
+            Fa = R0[a.joint] @ model.frames[a.frame].placement.rotation
+            Fb = R0[b.joint] @ model.frames[b.frame].placement.rotation
+            D = Fa @ Fb.T
+            if abs(D[1, 1] - 1.0) > 1e-9:
+                raise ModelError(
+                    f"mechanism {self.mechanism.name!r}: closure {c.name!r} welds frames "
+                    f"{c.frame1!r} and {c.frame2!r}, whose relative rotation turns out of "
+                    "the (x, z) plane: no planar motion aligns them"
+                )
+            self.welds.append((a, b))
+            rows.append(self.w * (a.mask - b.mask))
+            d.append(math.atan2(D[2, 0], D[0, 0]))
+        self.weld_jacobian = np.array(rows, float).reshape(len(rows), self.n)
+        self.weld_jacobian.flags.writeable = False
+        self.weld_offset = np.array(d, float)
+
     def _build_kernel(self) -> None:
         """The fast path (:mod:`rmin_pin.mechanism.planar`): closures, output, centres of
         mass, linear springs between frames, named points and the springs on joints."""
@@ -308,6 +340,7 @@ class MechanismModel:
             joint_stiffness=kq,
             joint_force0=f0,
             named=[kp(p) for p in self.points.values()],
+            linear_rows=(self.weld_jacobian, self.weld_offset),
         )
         named = {name: self.kernel.named0 + i for i, name in enumerate(self.points)}
         orient = self.mechanism.working_mode.orientations
@@ -394,6 +427,13 @@ class MechanismModel:
             if H is not None and lam is not None:
                 f = lam[2 * k : 2 * k + 2]
                 H += self.contracted_hessian(a, Ja, f) - self.contracted_hessian(b, Jb, f)
+        i0 = 2 * len(self.closure_points)
+        for i, (a, b) in enumerate(self.welds):  # the angle of R_a R_b^T about -y
+            Ra = self.data.oMi[a.joint].rotation @ self.model.frames[a.frame].placement.rotation
+            Rb = self.data.oMi[b.joint].rotation @ self.model.frames[b.frame].placement.rotation
+            M = Ra @ Rb.T
+            phi[i0 + i] = math.atan2(M[2, 0], M[0, 0])
+            J[i0 + i] = self.weld_jacobian[i]
         return phi, J, H
 
     def energy(self, q: np.ndarray) -> float:

@@ -99,6 +99,9 @@ class PlanarKernel:
         The solver's order of the tree coordinates (a permutation).
     closures : list of (KernelPoint, KernelPoint)
         The point pairs that coincide (``phi = a - b``, 2 rows each).
+    linear_rows : (numpy.ndarray, numpy.ndarray), optional
+        ``(A, d)``: rows ``phi = wrap(A q + d)`` after the point rows (tree order of
+        ``q``), linear in ``q``: the orientation rows of planar welds.
     output : KernelPoint
         The output point; ``pose``: the output adds the frame's angle.
     masses : list of (KernelPoint, float)
@@ -132,10 +135,16 @@ class PlanarKernel:
         joint_stiffness: np.ndarray,
         joint_force0: np.ndarray,
         named: list[KernelPoint],
+        linear_rows: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
         n = model.nv
         self.n = n
-        self.m = 2 * len(closures)
+        A, d = linear_rows if linear_rows is not None else (np.zeros((0, n)), np.zeros(0))
+        self.m = 2 * len(closures) + len(d)
+        self._nw = len(d)
+        self._A = np.ascontiguousarray(np.asarray(A, float)[:, order])  # solver order
+        self._AT = np.ascontiguousarray(self._A.T)
+        self._d = np.asarray(d, float)
         order = np.asarray(order, int)
         self.order = order
         self.inverse_order = np.argsort(order)
@@ -251,8 +260,9 @@ class PlanarKernel:
     def solver_terms(self, qs: np.ndarray, lam: np.ndarray):
         """The KKT terms in the solver's order at ``qs = q[order]`` and ``lam``.
 
-        ``lam`` must be a contiguous float array (2 values per closure). Returns ``g``
-        (complex: ``grad L = g.real``), the Hessian ``H``, ``phi``, the transposed
+        ``lam`` must be a contiguous float array (2 values per closure, then one per
+        weld). Returns ``g`` (complex: ``grad L = g.real``), the Hessian ``H``, ``phi``,
+        the transposed
         closure Jacobian (n x m), the output point ``po`` (complex), its Jacobian
         ``Jo`` (complex, n), its frame angle and the positions of the points (output,
         centres of mass, named points). Every array is new.
@@ -265,11 +275,15 @@ class PlanarKernel:
         np.multiply(re, qs, out=v[2 * n + 1 :])
         X = self._G @ v
         JT = X[self._sl_J].reshape(self._J_shape)
+        nw = self._nw
+        lam_p = lam[: lam.size - nw] if nw else lam
         if self.frame_springs:
-            loads = np.concatenate((lam.view(complex), self._spring_tension(X[self._sl_d])))
+            loads = np.concatenate((lam_p.view(complex), self._spring_tension(X[self._sl_d])))
         else:
-            loads = lam.view(complex)
+            loads = lam_p.view(complex)
         g = X[self._sl_g] + JT[:, :-1] @ np.conj(loads)
+        if nw:  # the orientation rows of welds: linear, no Hessian
+            g += self._AT @ lam[lam.size - nw :]
         H = (self._Mh @ g.imag).reshape(n, n)
         if self._springs_on_joints:
             g += self._kq * qs + self._f0
@@ -279,7 +293,12 @@ class PlanarKernel:
         P = X[self._sl_P]
         angle = (theta[self._out_s] if self._out_s >= 0 else 0.0) + self._out_angle
         nc = self._nc
-        return g, H, X[self._sl_phi].view(float), JT[:, :nc].view(float), P[0], JT[:, -1], angle, P
+        phi, Jt = X[self._sl_phi].view(float), JT[:, :nc].view(float)
+        if nw:
+            a = self._A @ qs + self._d
+            phi = np.concatenate((phi, (a + math.pi) % (2 * math.pi) - math.pi))
+            Jt = np.hstack((Jt, self._AT))
+        return g, H, phi, Jt, P[0], JT[:, -1], angle, P
 
     def _spring_tension(self, d: np.ndarray) -> np.ndarray:
         """The loads ``T u`` on the first point of each frame spring (complex)."""
