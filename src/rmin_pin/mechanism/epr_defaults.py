@@ -50,6 +50,7 @@ from rmin_pin.mechanism.description import (
     WorkingMode,
 )
 from rmin_pin.mechanism.epr_plane import (
+    EPR_CLOSURES,
     PlaneMap,
     find_plane,
     idle_pivots,
@@ -62,7 +63,7 @@ from rmin_pin.mechanism.epr_plane import (
 from rmin_pin.mechanism.model import MechanismModel
 from rmin_pin.robots.epr import EPR_KEYS, parse_epr
 
-__all__ = ["EFFECTOR_FRAMES", "EPR_CLOSURES", "bare_epr_mechanism"]
+__all__ = ["EFFECTOR_FRAMES", "bare_epr_mechanism", "planar_epr_tree"]
 
 #: Frame names taken as the output, in order of preference.
 EFFECTOR_FRAMES = (
@@ -75,9 +76,6 @@ EFFECTOR_FRAMES = (
     "tool0",
     "tcp",
 )
-#: The convention's closure types and the planar closure each becomes (a new type of
-#: the convention is refused, naming it, until it is given a planar meaning here).
-EPR_CLOSURES = {"3d": "planar_point", "6d": "planar_weld"}
 #: The convention's joint replacement that stays planar.
 EPR_FIXED = "FIXED"
 _SIDE_MARGIN = 0.05  #: [rad] an elbow this close to straight at home gets no side
@@ -199,7 +197,8 @@ def planar_epr_tree(
         for k, ((a, b), kind) in enumerate(zip(epr.closed_loop, epr.type, strict=True))
     )
     pm = PlaneMap(tuple(map(tuple, R)), tuple(R[1]), gravity, fixed, unbounded)
-    mapped = map_to_xz(tree, pm, source)
+    turned = not np.array_equal(R, np.eye(3)) or fixed or unbounded
+    mapped = map_to_xz(tree, pm, source) if turned else urdf
     used = {f for pair in epr.closed_loop for f in pair} | set(EFFECTOR_FRAMES)
     welds = [(c.frame1, c.frame2) for c in closures if c.type == "planar_weld"]
     idle = idle_pivots(_build(mapped, source), welds, used)

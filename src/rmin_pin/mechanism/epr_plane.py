@@ -37,6 +37,8 @@ import pinocchio as pin
 from rmin_pin.errors import ModelError
 
 __all__ = [
+    "EPR_CLOSURES",
+    "EPR_TYPE_OF",
     "PLANE_JOINT",
     "PLANE_LINK",
     "PlaneMap",
@@ -44,11 +46,17 @@ __all__ = [
     "idle_pivots",
     "lock_joints",
     "map_to_xz",
+    "out_of_plane_gap",
     "plane_map",
     "plane_rotation",
     "prepare_urdf",
 ]
 
+#: The convention's closure types and the planar closure each becomes (a new type of
+#: the convention is refused, naming it, until it is given a planar meaning here).
+EPR_CLOSURES = {"3d": "planar_point", "6d": "planar_weld"}
+#: The convention's type of each planar closure (the inverse of :data:`EPR_CLOSURES`).
+EPR_TYPE_OF = {v: k for k, v in EPR_CLOSURES.items()}
 PLANE_LINK = "rmin_pin_plane"
 PLANE_JOINT = "rmin_pin_plane_map"
 _RECORD = "rmin_pin_plane_map"

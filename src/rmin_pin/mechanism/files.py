@@ -23,8 +23,9 @@ The YAML file holds the five keys of Gepetto's example-parallel-robots
       gravity: 9.81
 
 Every key is read and checked: an unknown or missing key, a wrong type, or the
-convention's keys disagreeing with the ``rmin_pin`` ones (frame pairs, ``'3d'`` point
-contacts, ``name_mot`` selecting exactly the actuated joints) raise ``ModelError``.
+convention's keys disagreeing with the ``rmin_pin`` ones (frame pairs, ``'3d'`` for a
+``planar_point`` closure and ``'6d'`` for a ``planar_weld``, ``name_mot`` selecting
+exactly the actuated joints) raise ``ModelError``.
 """
 
 from __future__ import annotations
@@ -50,7 +51,8 @@ from rmin_pin.mechanism.description import (
     TorsionSpring,
     WorkingMode,
 )
-from rmin_pin.robots.epr import EPR_KEYS, EPR_POINT_TYPE, EprClosures, epr_yaml, parse_epr
+from rmin_pin.mechanism.epr_plane import EPR_CLOSURES, EPR_TYPE_OF
+from rmin_pin.robots.epr import EPR_KEYS, EprClosures, epr_yaml, parse_epr, yaml_problem
 
 __all__ = ["FORMAT", "mechanism_yaml", "parse_mechanism", "read_mechanism", "write_mechanism"]
 
@@ -128,7 +130,7 @@ def mechanism_yaml(m: Mechanism, urdf_name: str) -> str:
     """The YAML text of a mechanism whose URDF is the file ``urdf_name`` beside it."""
     epr = EprClosures(
         tuple((c.frame1, c.frame2) for c in m.closures),
-        tuple(EPR_POINT_TYPE for _ in m.closures),
+        tuple(EPR_TYPE_OF[c.type] for c in m.closures),
         m.actuated,
     )
     head = epr_yaml(
@@ -197,11 +199,12 @@ def _closures(r: _Reader, data, epr: EprClosures) -> tuple[Closure, ...]:
     for k, (item, pair, kind) in enumerate(zip(items, epr.closed_loop, epr.type, strict=True)):
         w = f"rmin_pin.closures[{k}]"
         d = r.mapping(w, item, ("name", "type", "offset1", "offset2"), ("name", "type"))
-        if kind != EPR_POINT_TYPE:
+        planar = EPR_CLOSURES.get(kind)
+        if planar is None or d["type"] != planar:
             raise r.fail(
                 "type",
-                f"pair {k} is {kind!r}: only point contacts "
-                f"({EPR_POINT_TYPE!r}) close a planar loop here",
+                f"pair {k} is {kind!r}, rmin_pin.closures[{k}] is {d['type']!r}: a "
+                + ", ".join(f"{a!r} pair is a {b} closure" for a, b in EPR_CLOSURES.items()),
             )
         out.append(
             Closure(
@@ -391,7 +394,7 @@ def read_mechanism(path: str | Path, bare: BareReader | None = None) -> Mechanis
     try:
         data = yaml.safe_load(text) if text.strip() else None
     except yaml.YAMLError as exc:
-        raise ModelError(f"{path}: not YAML ({exc})") from exc
+        raise ModelError(f"{path}: not YAML ({yaml_problem(exc)})") from exc
     if isinstance(data, dict) and "rmin_pin" not in data and bare is not None:
         urdf_path = path.with_suffix(".urdf")
         if not urdf_path.is_file():

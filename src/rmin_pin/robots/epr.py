@@ -46,6 +46,7 @@ __all__ = [
     "write_epr_files",
     "actuated_joints",
     "check_sidecar",
+    "yaml_problem",
 ]
 
 #: Keys of ``robot.yaml``, in the order the convention writes them.
@@ -122,6 +123,14 @@ def epr_yaml(epr: EprClosures, comment: str | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
+def yaml_problem(exc: yaml.YAMLError) -> str:
+    """A YAML parse error in one line: ``line L, column C: problem``."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    return " ".join(f"{where}{problem}".split())
+
+
 def _strings(source: str, key: str, value: object) -> tuple[str, ...]:
     if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
         raise ModelError(f"{source}: {key} must be a list of names, got {value!r}")
@@ -143,7 +152,7 @@ def parse_epr(text: str, source: str = "<yaml>") -> EprClosures:
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise ModelError(f"{source}: not YAML ({exc})") from exc
+        raise ModelError(f"{source}: not YAML ({yaml_problem(exc)})") from exc
     if not isinstance(data, dict):
         raise ModelError(f"{source}: expected a mapping with keys {', '.join(EPR_KEYS)}")
     for key in ("closed_loop", "name_mot"):
