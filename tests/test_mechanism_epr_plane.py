@@ -309,3 +309,39 @@ def test_the_cli_opens_a_y_z_folder(tmp_path, capsys):
     argv = ["workspace", "--mechanism", str(folder), "--resolution", "0.02", "--out", str(ws)]
     assert main(argv) == 0
     assert any(ws.iterdir())
+
+
+@pytest.mark.parametrize("closure", ["6d", "6d2"])
+def test_the_mjcf_of_a_y_z_weld_holds_the_equilibrium_in_mujoco(tmp_path, closure):
+    """MuJoCo's model of the turned five-bar with a weld: at the core's equilibrium the
+    welded sites coincide (position and orientation) and the motor torques, gravity and
+    the weld's forces balance (f in the range of the weld's Jacobian), and not with
+    other torques."""
+    mujoco = pytest.importorskip("mujoco")
+    from rmin_pin.mechanism.mjcf import mechanism_mjcf
+
+    urdf, yaml_text = _fivebar(closure, pivot_mass=0.1)
+    mm = rmin_pin.load(_folder(tmp_path, "yz", _turned(urdf, PLANES["y-z"]), yaml_text))
+    m = mujoco.MjModel.from_xml_string(mechanism_mjcf(mm))
+    order = np.array([m.jnt_qposadr[m.joint(n).id] for n in mm.joint_names])
+    target = _to_package(mm, pin.rpy.rpyToMatrix(*PLANES["y-z"]), TARGETS[2])
+    eq = inverse_gsm(mm, target, guess=mm.home_equilibrium, tol=1e-12)
+    d = mujoco.MjData(m)
+    d.qpos[order] = eq.q
+    d.ctrl[:] = eq.motor_torques
+    mujoco.mj_forward(m, d)
+    s1, s2 = m.eq_obj1id[0], m.eq_obj2id[0]
+    assert m.eq_type[0] == mujoco.mjtEq.mjEQ_WELD
+    assert np.abs(d.site_xpos[s1] - d.site_xpos[s2]).max() < 1e-11
+    assert np.abs(d.site_xmat[s1] - d.site_xmat[s2]).max() < 1e-11
+    jp, jr = np.zeros((2, 3, m.nv)), np.zeros((2, 3, m.nv))
+    for k, s in enumerate((s1, s2)):
+        mujoco.mj_jacSite(m, d, jp[k], jr[k], s)
+    J = np.vstack([(jp[0] - jp[1])[[0, 2]], (jr[0] - jr[1])[[1]]])
+    for tau, balanced in ((eq.motor_torques, True), (eq.motor_torques + 0.05, False)):
+        d.ctrl[:] = tau
+        mujoco.mj_forward(m, d)
+        f = d.qfrc_actuator + d.qfrc_passive - d.qfrc_bias
+        lam = np.linalg.lstsq(J.T, -f, rcond=None)[0]
+        gap = np.abs(f + J.T @ lam).max()
+        assert (gap < 1e-9 * np.abs(f).max()) if balanced else (gap > 1e-3), gap

@@ -5,7 +5,8 @@ of mass and inertias are those of the Pinocchio model of the URDF, so MuJoCo's m
 matrix is Pinocchio's. A massless body carrying a single joint at its origin (the
 3-RRR's ``x``, ``z`` sliders) is merged with its child: MuJoCo then stacks the joints
 in one body, as it allows. The loop closures are ``connect`` equalities between two
-sites (the closure points); the torsion springs and the linear springs along
+sites (the closure points), a planar weld a ``weld`` equality between two sites
+turned as the welded frames; the torsion springs and the linear springs along
 prismatic joints are joint ``stiffness`` and ``springref``; the motors are torque
 actuators on the actuated joints. Gravity along −z. Geoms: none (no contacts).
 """
@@ -16,6 +17,7 @@ import math
 import xml.etree.ElementTree as ET
 
 import numpy as np
+import pinocchio as pin
 
 from rmin_pin.errors import ModelError
 from rmin_pin.mechanism.gsm import MechanismEquilibrium
@@ -26,6 +28,10 @@ __all__ = ["mechanism_mjcf"]
 #: Closure equalities: stiff (time constant 2 ms, critically damped), impedance 0.9999.
 SOLREF = (0.002, 1.0)
 SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+#: Floors MuJoCo needs on every moving body (a massless pivot or frame body of a CAD
+#: export, a body reduced to a point mass): [kg] and [kg m²], far below any real link.
+BOUND_MASS = 1e-12
+BOUND_INERTIA = 1e-13
 
 
 def _v(*xs: float) -> str:
@@ -33,9 +39,10 @@ def _v(*xs: float) -> str:
 
 
 def _quat(R: np.ndarray) -> str:
-    """MuJoCo quaternion (w x y z) of a rotation matrix about y."""
-    beta = math.atan2(R[0, 2], R[0, 0])
-    return _v(math.cos(beta / 2), 0.0, math.sin(beta / 2), 0.0)
+    """MuJoCo quaternion (w x y z) of a rotation matrix (a CAD export's frames turn
+    about any axis)."""
+    q = pin.Quaternion(np.asarray(R, float))
+    return _v(q.w, q.x, q.y, q.z)
 
 
 def mechanism_mjcf(
@@ -56,7 +63,15 @@ def mechanism_mjcf(
         raise ModelError(f"{mm.name}: linear springs between frames have no MJCF export yet")
     model = mm.model
     root = ET.Element("mujoco", model=mm.name)
-    ET.SubElement(root, "compiler", angle="radian", autolimits="true", inertiafromgeom="false")
+    ET.SubElement(  # MuJoCo refuses moving bodies without mass or inertia: a floor
+        root,
+        "compiler",
+        angle="radian",
+        autolimits="true",
+        inertiafromgeom="false",
+        boundmass=_v(BOUND_MASS),
+        boundinertia=_v(BOUND_INERTIA),
+    )
     opt = ET.SubElement(
         root, "option", gravity=_v(0, 0, -mm.mechanism.gravity), timestep=_v(timestep)
     )
@@ -121,9 +136,19 @@ def mechanism_mjcf(
             )
     equality = ET.SubElement(root, "equality")
     for c, (a, b) in zip(mm.mechanism.closures, mm.closure_points, strict=True):
+        weld = c.type == "planar_weld"
         for tag, p in (("1", a), ("2", b)):
-            ET.SubElement(bodies[p.joint], "site", name=f"{c.name}_{tag}", pos=_v(*p.offset))
-        ET.SubElement(equality, "connect", name=c.name, site1=f"{c.name}_1", site2=f"{c.name}_2")
+            site = {"name": f"{c.name}_{tag}", "pos": _v(*p.offset)}
+            if weld:  # the site turns with the welded frame
+                site["quat"] = _quat(model.frames[p.frame].placement.rotation)
+            ET.SubElement(bodies[p.joint], "site", site)
+        ET.SubElement(
+            equality,
+            "weld" if weld else "connect",
+            name=c.name,
+            site1=f"{c.name}_1",
+            site2=f"{c.name}_2",
+        )
     actuator = ET.SubElement(root, "actuator")
     tau = mm.mechanism.motor_torque_limit
     for name in mm.mechanism.actuated:
