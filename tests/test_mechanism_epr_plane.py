@@ -32,8 +32,9 @@ def _fivebar(closure: str, pivot_mass: float = 0.0) -> tuple[str, str]:
     """URDF and ``robot.yaml`` of a five-bar of (x, z) closed at q = 0 at ``HOME``.
 
     ``"3d"``: frames ``tip_1``, ``tip_2`` at the distal tips, a point contact (``tip_1``
-    carries ``pivot_mass`` as a point mass); ``"6d"``: a pivot joint ``pin_1`` at the
-    tip of leg 1, its massless body welded to ``tip_2``; ``"6d2"``: a pivot on each tip
+    carries ``pivot_mass`` as a point mass); ``"3dpin"``: the same contact on a pivot
+    joint ``pin_1`` (its body of ``pivot_mass`` on its axis, with inertia); ``"6d"``: a
+    pivot joint ``pin_1`` at the tip of leg 1, its massless body welded to ``tip_2``; ``"6d2"``: a pivot on each tip
     (``pin_1``, ``pin_2``, bodies of ``pivot_mass / 2`` each on their axis, with
     inertia), the two bodies welded (as ``5bar_linkage`` of example-parallel-robots).
     """
@@ -57,6 +58,13 @@ def _fivebar(closure: str, pivot_mass: float = 0.0) -> tuple[str, str]:
             TreeJoint("tip_2_joint", "fixed", "distal_2", "tip_2", (L2, 0.0)),
         ]
         pair = ("tip_1", "tip_2")
+    elif closure == "3dpin":
+        links += [TreeLink("pivot_1", pivot_mass, (0.0, 0.0), 2e-5), TreeLink("tip_2")]
+        joints += [
+            TreeJoint("pin_1", "revolute", "distal_1", "pivot_1", (L2, 0.0)),
+            TreeJoint("tip_2_joint", "fixed", "distal_2", "tip_2", (L2, 0.0)),
+        ]
+        pair = ("pivot_1", "tip_2")
     elif closure == "6d":
         links += [TreeLink("pivot_1"), TreeLink("tip_2")]
         joints += [
@@ -171,13 +179,17 @@ def test_a_turned_five_bar_gives_the_gsm_of_the_same_five_bar_in_xz(tmp_path, cl
         np.testing.assert_allclose(f2.output, _to_package(turned, T, target), atol=1e-12)
 
 
-def test_a_weld_between_pivots_equals_a_point_contact_with_the_pivot_mass(tmp_path):
-    """The idle pivot locked: statics and reduced dynamics of the two-pivot weld equal
-    those of a point contact carrying the pivots' mass as a point (to 1e-12)."""
+@pytest.mark.parametrize("closure", ["6d2", "3dpin"])
+def test_an_idle_pivot_equals_a_point_contact_with_the_pivot_mass(tmp_path, closure):
+    """The idle pivot locked: statics and reduced dynamics of the two-pivot weld (and of
+    a point contact on a pivot) equal those of a point contact carrying the pivots'
+    mass as a point (to 1e-12)."""
     from rmin_pin.mechanism.dynamics import independent_coordinates, mechanism_reduced_dynamics
 
     point = rmin_pin.load(_folder(tmp_path, "point", *_fivebar("3d", pivot_mass=0.1)))
-    weld = rmin_pin.load(_folder(tmp_path, "weld", *_fivebar("6d2", pivot_mass=0.1)))
+    weld = rmin_pin.load(_folder(tmp_path, "weld", *_fivebar(closure, pivot_mass=0.1)))
+    pm = plane_map(weld.mechanism.urdf)
+    assert pm is not None and pm.locked == ("pin_2" if closure == "6d2" else "pin_1",)
     for target in TARGETS:
         e1 = inverse_gsm(point, target, guess=point.home_equilibrium)
         e2 = inverse_gsm(weld, target, guess=weld.home_equilibrium)

@@ -12,7 +12,9 @@ rest is taken as follows:
 * the closures (:data:`EPR_CLOSURES`): a ``'3d'`` pair (point contact) is a planar
   point closure (2 rows), a ``'6d'`` pair (the frames welded) a planar weld (3 rows);
   both frames must share their coordinate across the plane (else the loop never
-  closes); the idle pivots of welds are locked (:func:`~rmin_pin.mechanism.epr_plane.idle_pivots`);
+  closes); idle joints (a free spin about an axis through the body's mass: a point
+  contact on a pivot, a weld between two pivots) are locked
+  (:func:`~rmin_pin.mechanism.epr_plane.idle_pivots`);
 * ``joint_type: FIXED`` locks the joint at 0, as the convention's loader does; the other
   replacements (``SPHERICAL``, ``UJOINT_*``) are not planar and refused;
 * the actuated joints: those whose name contains a ``name_mot`` entry (the
@@ -199,12 +201,11 @@ def planar_epr_tree(
     pm = PlaneMap(tuple(map(tuple, R)), tuple(R[1]), gravity, fixed, unbounded)
     turned = not np.array_equal(R, np.eye(3)) or fixed or unbounded
     mapped = map_to_xz(tree, pm, source) if turned else urdf
-    used = {f for pair in epr.closed_loop for f in pair} | set(EFFECTOR_FRAMES)
     welds = [(c.frame1, c.frame2) for c in closures if c.type == "planar_weld"]
-    idle = idle_pivots(_build(mapped, source), welds, used)
-    if idle:
-        locked = tuple(b for _, b in idle)
-        tree = lock_joints(tree, locked, tuple(v for pair in idle for v in pair))
+    points = [(c.frame1, c.frame2) for c in closures if c.type == "planar_point"]
+    locked, masses = idle_pivots(_build(mapped, source), welds, points, set(EFFECTOR_FRAMES))
+    if locked:
+        tree = lock_joints(tree, locked, masses)
         pm = PlaneMap(pm.rotation, pm.normal, gravity, fixed + locked, unbounded)
         mapped = map_to_xz(tree, pm, source)
     model = _build(mapped, source)

@@ -318,47 +318,70 @@ def lock_joints(urdf: str, joints: tuple[str, ...], point_masses: tuple[str, ...
 
 
 def idle_pivots(
-    model: pin.Model, welds: list[tuple[str, str]], used: set[str]
-) -> list[tuple[str, str]]:
-    """The idle pivots of the welds of a mapped (x, z) tree: ``(pivot kept, pivot locked)``.
+    model: pin.Model,
+    welds: list[tuple[str, str]],
+    points: list[tuple[str, str]],
+    keep: set[str],
+) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The idle joints of a mapped (x, z) tree: ``(joints to lock, joints whose bodies
+    become point masses)``.
 
-    A weld whose two frames each sit on the axis of a revolute joint carrying nothing
-    else (no child joint, no other frame in ``used``, every mass of its body on that
-    axis) pins the two parents together and leaves the welded body spinning about the
-    axis: with its mass on the axis that spin has no energy and, for the planar
-    dynamics, no coupling — an idle motion that makes the equilibrium neutral. The
-    second pivot is locked and both bodies become point masses (:func:`lock_joints`):
-    statics and planar dynamics unchanged, the idle motion gone.
+    A *spin joint* is a revolute joint with no child joint whose body has its mass on
+    the joint's axis. Its angle moves nothing that counts when
+
+    * its body carries no frame, or only frames of point contacts (``points``) on its
+      axis (the contact point is the same point on the parent): the joint is idle;
+    * it carries a frame of a weld on its axis and the other frame of that weld sits on
+      another such joint (the convention's way to write a pin, ``closedloop1_A`` and
+      ``closedloop1_B`` on two "sphere" links): the two bodies, welded, spin together
+      about the pin, one idle motion between the two joints; the second is locked.
+
+    An idle motion has no energy and, for the planar dynamics, no coupling: it makes
+    every equilibrium neutral. Locking it and turning the bodies into point masses
+    (:func:`lock_joints`) leaves statics and planar dynamics unchanged. A joint that
+    carries a frame of ``keep`` (the output's candidates) is never idle.
     """
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
     pin.updateFramePlacements(model, data)
-    parents = set(int(model.parents[j]) for j in range(1, model.njoints))
-    out = []
+    parents = {int(model.parents[j]) for j in range(1, model.njoints)}
+
+    def spin(jid: int) -> bool:
+        if jid == 0 or jid in parents or _AXES[model.joints[jid].shortname()][0] != "revolute":
+            return False
+        Y = model.inertias[jid]
+        com = data.oMi[jid].rotation @ Y.lever
+        return Y.mass == 0 or math.hypot(com[0], com[2]) <= _ON_AXIS
+
+    def on_axis(frame: str, jid: int) -> bool:
+        gap = data.oMf[model.getFrameId(frame)].translation - data.oMi[jid].translation
+        return math.hypot(gap[0], gap[2]) <= _ON_AXIS
+
+    carried: dict[int, set[str]] = {}
+    for f in {f for pair in (*welds, *points) for f in pair} | keep:
+        if model.existFrame(f):
+            carried.setdefault(int(model.frames[model.getFrameId(f)].parentJoint), set()).add(f)
+    contact = {f for pair in points for f in pair}
+    locked: list[str] = []
+    masses: list[str] = []
+    for jid in range(1, model.njoints):
+        fs = carried.get(jid, set())
+        if spin(jid) and all(f in contact and f not in keep and on_axis(f, jid) for f in fs):
+            locked.append(model.names[jid])
+            masses.append(model.names[jid])
     for f1, f2 in welds:
-        sides = []
-        for f in (f1, f2):
-            fid = model.getFrameId(f)
-            jid = int(model.frames[fid].parentJoint)
-            if jid == 0 or jid in parents or _AXES[model.joints[jid].shortname()][0] != "revolute":
-                break
-            if any(
-                int(model.frames[model.getFrameId(o)].parentJoint) == jid
-                for o in used - {f}
-                if model.existFrame(o)
-            ):
-                break
-            gap = data.oMf[fid].translation - data.oMi[jid].translation
-            Y = model.inertias[jid]
-            com = data.oMi[jid].rotation @ Y.lever
-            if math.hypot(gap[0], gap[2]) > _ON_AXIS or (
-                Y.mass > 0 and math.hypot(com[0], com[2]) > _ON_AXIS
-            ):
-                break
-            sides.append(model.names[jid])
-        if len(sides) == 2:
-            out.append((sides[0], sides[1]))
-    return out
+        j1, j2 = (int(model.frames[model.getFrameId(f)].parentJoint) for f in (f1, f2))
+        if (
+            j1 != j2
+            and all(spin(j) for j in (j1, j2))
+            and carried.get(j1) == {f1}
+            and carried.get(j2) == {f2}
+            and on_axis(f1, j1)
+            and on_axis(f2, j2)
+        ):
+            locked.append(model.names[j2])
+            masses += [model.names[j1], model.names[j2]]
+    return tuple(locked), tuple(masses)
 
 
 def out_of_plane_gap(model: pin.Model, f1: str, f2: str) -> float:
