@@ -34,9 +34,10 @@ def _fivebar(closure: str, pivot_mass: float = 0.0) -> tuple[str, str]:
     ``"3d"``: frames ``tip_1``, ``tip_2`` at the distal tips, a point contact (``tip_1``
     carries ``pivot_mass`` as a point mass); ``"3dpin"``: the same contact on a pivot
     joint ``pin_1`` (its body of ``pivot_mass`` on its axis, with inertia); ``"6d"``: a
-    pivot joint ``pin_1`` at the tip of leg 1, its massless body welded to ``tip_2``; ``"6d2"``: a pivot on each tip
-    (``pin_1``, ``pin_2``, bodies of ``pivot_mass / 2`` each on their axis, with
-    inertia), the two bodies welded (as ``5bar_linkage`` of example-parallel-robots).
+    pivot joint ``pin_1`` at the tip of leg 1, its massless body welded to ``tip_2``;
+    ``"6d2"``: a pivot on each tip (``pin_1``, ``pin_2``, bodies of ``pivot_mass / 2``
+    each on their axis, with inertia), the two bodies welded (as ``5bar_linkage`` of
+    example-parallel-robots).
     """
     links, joints, abs_distal = [], [], []
     for i, (base, ccw) in enumerate(((A1, False), (A2, True)), start=1):
