@@ -64,7 +64,10 @@ def _edit_yaml(tmp_path: Path, edit) -> Path:
         (lambda d: d["rmin_pin"].pop("home"), "missing keys \\['home'\\]"),
         (lambda d: d.update(name_mot=["theta1", "theta2"]), "name_mot"),
         (lambda d: d.update(name_mot=["psi"]), "name_mot"),
-        (lambda d: d.update(type=["6d", "3d", "3d"]), "only point contacts"),
+        (
+            lambda d: d.update(type=["6d", "3d", "3d"]),
+            "pair 0 is '6d', rmin_pin.closures\\[0\\] is 'planar_point'",
+        ),
         (lambda d: d["rmin_pin"]["output"].update(kind="line"), "output kind 'line'"),
         (lambda d: d["rmin_pin"]["closures"].pop(), "2 entries for 3"),
         (lambda d: d["rmin_pin"].update(motor_torque_limit="3"), "expected a number"),
