@@ -35,6 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from rmin_pin.errors import ModelError
+from rmin_pin.mechanism.model import JOINT_KINDS
 
 __all__ = [
     "EPR_CLOSURES",
@@ -63,16 +64,6 @@ _RECORD = "rmin_pin_plane_map"
 _AXIS_TOL = 1e-6  #: |sin| of the angle between two axes taken as parallel
 _ON_AXIS = 1e-9  #: [m] a point this close to a joint's axis lies on it
 _UNBOUNDED = 1e9  #: [rad] the limits written for a continuous joint
-_AXES = {
-    "JointModelRX": ("revolute", (1.0, 0.0, 0.0)),
-    "JointModelRY": ("revolute", (0.0, 1.0, 0.0)),
-    "JointModelRZ": ("revolute", (0.0, 0.0, 1.0)),
-    "JointModelRevoluteUnaligned": ("revolute", None),
-    "JointModelPX": ("prismatic", (1.0, 0.0, 0.0)),
-    "JointModelPY": ("prismatic", (0.0, 1.0, 0.0)),
-    "JointModelPZ": ("prismatic", (0.0, 0.0, 1.0)),
-    "JointModelPrismaticUnaligned": ("prismatic", None),
-}
 
 
 @dataclass(frozen=True)
@@ -121,12 +112,12 @@ def _world_axes(model: pin.Model, source: str) -> list[tuple[str, str, np.ndarra
     for jid in range(1, model.njoints):
         joint = model.joints[jid]
         name, short = model.names[jid], joint.shortname()
-        if short not in _AXES:
+        if short not in JOINT_KINDS:
             raise ModelError(
                 f"{source}: not a planar mechanism: joint {name!r} is {short}, "
                 "neither revolute nor prismatic"
             )
-        kind, local = _AXES[short]
+        kind, local = JOINT_KINDS[short]
         axis = np.array(local if local is not None else joint.extract().axis, float)
         out.append((name, kind, data.oMi[jid].rotation @ axis / np.linalg.norm(axis)))
     return out
@@ -347,7 +338,11 @@ def idle_pivots(
     parents = {int(model.parents[j]) for j in range(1, model.njoints)}
 
     def spin(jid: int) -> bool:
-        if jid == 0 or jid in parents or _AXES[model.joints[jid].shortname()][0] != "revolute":
+        if (
+            jid == 0
+            or jid in parents
+            or JOINT_KINDS[model.joints[jid].shortname()][0] != "revolute"
+        ):
             return False
         Y = model.inertias[jid]
         com = data.oMi[jid].rotation @ Y.lever
