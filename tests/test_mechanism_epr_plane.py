@@ -358,3 +358,15 @@ def test_the_mjcf_of_a_y_z_weld_holds_the_equilibrium_in_mujoco(tmp_path, closur
         lam = np.linalg.lstsq(J.T, -f, rcond=None)[0]
         gap = np.abs(f + J.T @ lam).max()
         assert (gap < 1e-9 * np.abs(f).max()) if balanced else (gap > 1e-3), gap
+
+
+def test_an_opened_y_z_folder_round_trips_through_rmin_pin_files(tmp_path):
+    from rmin_pin.mechanism.files import read_mechanism, write_mechanism
+
+    urdf, yaml_text = _fivebar("6d2", pivot_mass=0.1)
+    mm = rmin_pin.load(_folder(tmp_path, "yz", _turned(urdf, PLANES["y-z"]), yaml_text))
+    write_mechanism(mm.mechanism, tmp_path / "out")
+    assert "type: [6d]" in (tmp_path / "out" / "yz.yaml").read_text()
+    again = read_mechanism(tmp_path / "out")
+    assert again.mechanism_hash == mm.mechanism.mechanism_hash
+    assert plane_map(again.urdf) == plane_map(mm.mechanism.urdf)
