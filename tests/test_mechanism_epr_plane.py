@@ -324,16 +324,21 @@ def test_the_cli_opens_a_y_z_folder(tmp_path, capsys):
     assert any(ws.iterdir())
 
 
+@pytest.mark.parametrize("cad", [False, True])
 @pytest.mark.parametrize("closure", ["6d", "6d2"])
-def test_the_mjcf_of_a_y_z_weld_holds_the_equilibrium_in_mujoco(tmp_path, closure):
-    """MuJoCo's model of the turned five-bar with a weld: at the core's equilibrium the
-    welded sites coincide (position and orientation) and the motor torques, gravity and
-    the weld's forces balance (f in the range of the weld's Jacobian), and not with
-    other torques."""
+def test_the_mjcf_of_a_y_z_weld_holds_the_equilibrium_in_mujoco(tmp_path, closure, cad):
+    """MuJoCo's model of the turned five-bar with a weld (``cad``: every joint frame
+    turned, axes along the frames' z, as a CAD export writes them): Pinocchio's mass
+    matrix, and at the core's equilibrium the welded sites coincide (position and
+    orientation) and the motor torques, gravity and the weld's forces balance (f in the
+    range of the weld's Jacobian), and not with other torques."""
     mujoco = pytest.importorskip("mujoco")
     from rmin_pin.mechanism.mjcf import mechanism_mjcf
+    from tests.test_mechanism_epr import _turned_frames
 
     urdf, yaml_text = _fivebar(closure, pivot_mass=0.1)
+    if cad:
+        urdf = _turned_frames(urdf)
     mm = rmin_pin.load(_folder(tmp_path, "yz", _turned(urdf, PLANES["y-z"]), yaml_text))
     m = mujoco.MjModel.from_xml_string(mechanism_mjcf(mm))
     order = np.array([m.jnt_qposadr[m.joint(n).id] for n in mm.joint_names])
@@ -343,6 +348,11 @@ def test_the_mjcf_of_a_y_z_weld_holds_the_equilibrium_in_mujoco(tmp_path, closur
     d.qpos[order] = eq.q
     d.ctrl[:] = eq.motor_torques
     mujoco.mj_forward(m, d)
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M) if not hasattr(d, "qM") else mujoco.mj_fullM(m, M, d.qM)
+    M_pin = pin.crba(mm.model, mm.data, eq.q)
+    M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
+    np.testing.assert_allclose(M[np.ix_(order, order)], M_pin, atol=1e-10 * np.abs(M_pin).max())
     s1, s2 = m.eq_obj1id[0], m.eq_obj2id[0]
     assert m.eq_type[0] == mujoco.mjtEq.mjEQ_WELD
     assert np.abs(d.site_xpos[s1] - d.site_xpos[s2]).max() < 1e-11

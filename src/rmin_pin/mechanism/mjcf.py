@@ -21,7 +21,7 @@ import pinocchio as pin
 
 from rmin_pin.errors import ModelError
 from rmin_pin.mechanism.gsm import MechanismEquilibrium
-from rmin_pin.mechanism.model import MechanismModel, PointRef
+from rmin_pin.mechanism.model import JOINT_KINDS, MechanismModel, PointRef
 
 __all__ = ["mechanism_mjcf"]
 
@@ -113,7 +113,9 @@ def mechanism_mjcf(
         v = model.joints[j].idx_v
         attrs = {"name": model.names[j]}
         if mm.revolute[v]:
-            attrs |= {"type": "hinge", "axis": _v(0, -mm.w[v], 0)}
+            local = JOINT_KINDS[model.joints[j].shortname()][1]  # the joint's own axis
+            axis = local if local is not None else model.joints[j].extract().axis
+            attrs |= {"type": "hinge", "axis": _v(*axis)}
         else:
             attrs |= {"type": "slide", "axis": _v(*mm.prismatic_axis[v])}
         lo, hi = model.lowerPositionLimit[v], model.upperPositionLimit[v]
