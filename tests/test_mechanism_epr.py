@@ -53,11 +53,6 @@ def _fivebar_urdf() -> str:
     return tree_urdf("fivebar_epr", links, joints, "planar five-bar fixture (tests)")
 
 
-#: The whole tree turned a quarter about x: it moves in the horizontal plane.
-TILT = (
-    '<link name="world"/><joint name="tilt" type="fixed"><parent link="world"/>'
-    '<child link="base"/><origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/></joint>'
-)
 EPR_YAML = "closed_loop: [['tip_1', 'tip_2']]\ntype: ['3d']\nname_mot: ['mot']\n"
 
 
