@@ -4,8 +4,11 @@ Not in the test suite: it needs a copy of https://github.com/Gepetto/example-par
 (a clone, or a bare git directory: its ``robots/*/robot.{urdf,yaml}`` are read with
 ``git show`` into a temporary folder, never copied into this project). For each robot
 folder it prints one line: opened (the plane map, the locked joints, the home
-equilibrium: output, motor angles and torques, stability, and the workspace area at a
-coarse resolution) or refused (the ``ModelError`` message).
+equilibrium: output, motor angles and torques, stability; two checks written apart
+from the package's core — the closure residual there by Pinocchio on the folder's own
+URDF, and the motor torques by virtual work, central differences of Pinocchio's
+potential energy of that URDF; and the workspace area at a coarse resolution) or
+refused (the ``ModelError`` message).
 
 Run: ``python benchmarks/check_epr_robots.py PATH [--resolution 0.01]``
 """
@@ -62,6 +65,64 @@ def _fmt(v) -> str:
     return "[" + ", ".join(f"{x + 0.0:.4g}" for x in np.asarray(v, float)) + "]"
 
 
+def _original_q(model, mm, q: np.ndarray) -> np.ndarray:
+    import pinocchio as pin
+
+    qo = pin.neutral(model)
+    for j in range(1, model.njoints):
+        if model.names[j] in mm.joint_names:
+            qo[model.joints[j].idx_q] = q[mm.joint_names.index(model.names[j])]
+    return qo
+
+
+def virtual_work_torques(folder: Path, mm, eq, h: float = 1e-6) -> np.ndarray:
+    """Motor torques by virtual work: central differences of Pinocchio's potential
+    energy of the folder's own URDF (its own world and gravity) along the closed
+    configurations of the forward model, ``tau_i = dU/dqa_i`` (a mechanism with no
+    passive freedom, no springs)."""
+    import pinocchio as pin
+
+    from rmin_pin.mechanism.gsm import forward_gsm
+
+    model = pin.buildModelFromUrdf(str(folder / "robot.urdf"))
+    data = model.createData()
+    tau = np.zeros(eq.qa.size)
+    # the KKT tolerance is absolute: for torques of 1e6 N m (5bar_linkage) 1e-10 is
+    # below their round-off; 1e-15 relative keeps the positions exact
+    tol = max(1e-10, 1e-15 * float(np.abs(eq.motor_torques).max()))
+    for i in range(eq.qa.size):
+        U = []
+        for s in (1.0, -1.0):
+            qa = eq.qa.copy()
+            qa[i] += s * h
+            f = forward_gsm(mm, qa, guess=eq, tol=tol)
+            U.append(pin.computePotentialEnergy(model, data, _original_q(model, mm, f.q)))
+        tau[i] = (U[0] - U[1]) / (2 * h)
+    return tau
+
+
+def original_residual(folder: Path, mm, q: np.ndarray) -> float:
+    """The largest closure gap at ``q`` by Pinocchio on the folder's own URDF (joints
+    the mechanism locked at 0): ``|log6(oMf1^-1 oMf2)|`` for a ``'6d'`` pair, the
+    distance of the origins for a ``'3d'`` one."""
+    import pinocchio as pin
+    import yaml
+
+    model = pin.buildModelFromUrdf(str(folder / "robot.urdf"))
+    data = model.createData()
+    pin.forwardKinematics(model, data, _original_q(model, mm, q))
+    pin.updateFramePlacements(model, data)
+    spec = yaml.safe_load((folder / "robot.yaml").read_text())
+    gap = 0.0
+    for (a, b), kind in zip(spec["closed_loop"], spec["type"], strict=True):
+        Ma, Mb = (data.oMf[model.getFrameId(f)] for f in (a, b))
+        if kind.lower() == "6d":
+            gap = max(gap, float(np.linalg.norm(pin.log6(Ma.inverse() * Mb).vector)))
+        else:
+            gap = max(gap, float(np.linalg.norm(Ma.translation - Mb.translation)))
+    return gap
+
+
 def check(folder: Path, root: Path, resolution: float) -> str:
     name = folder.relative_to(root).as_posix()
     if not (folder / "robot.yaml").is_file() or not (folder / "robot.urdf").is_file():
@@ -97,8 +158,13 @@ def check(folder: Path, root: Path, resolution: float) -> str:
         )
     home = (
         f"output {_fmt(eq.output)} m, qa {_fmt(eq.qa)} rad, torques "
-        f"{_fmt(eq.motor_torques)} N m, {'stable' if eq.stable else 'UNSTABLE'}"
+        f"{_fmt(eq.motor_torques)} N m, {'stable' if eq.stable else 'UNSTABLE'}; closure "
+        f"on the original URDF (Pinocchio) {original_residual(folder, mm, eq.q):.1e}"
     )
+    if mm.passive.size == mm.m and not mm.torsion and not mm.linear_joint:
+        vw = virtual_work_torques(folder, mm, eq)
+        rel = np.abs(vw - eq.motor_torques).max() / max(np.abs(eq.motor_torques).max(), 1e-300)
+        home += f"; torques by virtual work (original URDF) {_fmt(vw)}, rel. diff {rel:.1e}"
     return (
         f"| {name} | opens: {len(mm.mechanism.actuated)} motors {list(mm.mechanism.actuated)}, "
         f"{len(mm.mechanism.closures)} closures ({mm.m} rows), {mm.n} joints, plane {plane}"
