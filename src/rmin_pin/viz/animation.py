@@ -76,7 +76,9 @@ def animation_clip(root, frame_poses: Iterable[dict[str, np.ndarray]], fps: floa
         The scene root of the robot (``/meshcat/<prefix>``).
     frame_poses : iterable of dict
         For each frame, the 4 x 4 pose of each node by its path under ``root``
-        (``"robot/link_11_0"``, ``"labels/P"``, ``"overlays/ifmd"``).
+        (``"robot/link_11_0"``, ``"labels/P"``, ``"overlays/ifmd"``). A pose may
+        scale its node (the columns of its rotation are then not unit: a stretched
+        spring); the clip keys that scale too.
     fps : float
         Frame rate of the clip [1/s].
 
@@ -86,13 +88,22 @@ def animation_clip(root, frame_poses: Iterable[dict[str, np.ndarray]], fps: floa
     """
     mc = meshcat_module()
     anim = mc.animation.Animation(default_framerate=fps)
+    scaled: set[str] = set()
     for k, poses in enumerate(frame_poses):
         with anim.at_frame(root, k) as frame:
             for path, pose in poses.items():
                 node = frame
                 for part in path.split("/"):
                     node = node[part]
-                node.set_transform(pose)
+                scale = np.linalg.norm(pose[:3, :3], axis=0)
+                if path in scaled or not np.allclose(scale, 1.0, atol=1e-12):
+                    scaled.add(path)  # a clip keys position and rotation: scale apart
+                    unit = pose.copy()
+                    unit[:3, :3] /= scale
+                    node.set_transform(unit)
+                    node.set_property("scale", "vector3", scale.tolist())
+                else:
+                    node.set_transform(pose)
     return anim
 
 

@@ -173,15 +173,17 @@ def textured_quad(size: float):
     return _quad_class()(size)
 
 
-def label_part(name: str, point) -> OverlayPart:
-    """The label ``name`` near ``point`` (x, z) [m] (:func:`label_offset`).
+def label_part(name: str, point, offset=None) -> OverlayPart:
+    """The label ``name`` near ``point`` (x, z) [m], ``offset`` from it (default
+    :func:`label_offset`, the family's joint names).
 
     The text is drawn by the viewer's JavaScript on a 256 px canvas (meshcat's
     ``_text`` texture, black); the material's emissive colour :data:`LABEL_COLOR` tints
     it, the transparent canvas lets the scene show around it.
     """
     mc = meshcat_module()
-    p = np.asarray(point, dtype=float) + label_offset(name)
+    shift = label_offset(name) if offset is None else np.asarray(offset, dtype=float)
+    p = np.asarray(point, dtype=float) + shift
     if p.shape != (2,) or not all(map(math.isfinite, p)):
         raise InputError(f"label point must be a finite (x, z) pair, got {point!r}")
     text = mc.geometry.GenericTexture(
@@ -190,12 +192,14 @@ def label_part(name: str, point) -> OverlayPart:
     material = mc.geometry.MeshPhongMaterial(
         color=0x000000, emissive=LABEL_COLOR, map=text, transparent=True, shininess=0
     )
-    return OverlayPart(name, textured_quad(LABEL_SIZE), material, label_pose(name, point))
+    return OverlayPart(name, textured_quad(LABEL_SIZE), material, label_pose(name, point, offset))
 
 
-def label_pose(name: str, point) -> np.ndarray:
-    """Pose (4 x 4) of the label ``name`` of the point (x, z) [m]."""
-    p = np.asarray(point, dtype=float) + label_offset(name)
+def label_pose(name: str, point, offset=None) -> np.ndarray:
+    """Pose (4 x 4) of the label ``name`` of the point (x, z) [m] (``offset`` as in
+    :func:`label_part`)."""
+    shift = label_offset(name) if offset is None else np.asarray(offset, dtype=float)
+    p = np.asarray(point, dtype=float) + shift
     return translation(p[0], LABEL_DEPTH, p[1])
 
 
