@@ -119,7 +119,6 @@ def test_urdf_folder_round_trip_for_the_other_built_ins(tmp_path, capsys, name):
         (["--debug", "stop-study", "--robot=rmin_torsion"], "R-Min's stop"),
         (["report", "--mechanism", "m3/"], "the paper's tables"),
         (["impact", "--robot", "3rrr"], "impact scenarios"),
-        (["view", "--robot", "rmin_torsion"], "meshcat"),
     ],
 )
 def test_commands_that_do_not_apply_to_a_mechanism_say_why_in_one_line(argv, why, capsys):

@@ -35,7 +35,9 @@ __all__ = [
 
 
 #: The sub-commands that take ``--robot 3rrr`` / ``--mechanism FOLDER``.
-MECHANISM_COMMANDS = ("export", "gsm", "safety-map", "simulate", "stiffness", "urdf", "workspace")
+MECHANISM_COMMANDS = (
+    "export", "gsm", "safety-map", "simulate", "stiffness", "urdf", "view", "workspace",
+)  # fmt: skip
 #: Why each other sub-command does not (said in one line, before argparse's choices).
 _WHY_NOT = {
     "design": "a design file holds the R-Min family's parameters (a mechanism is its URDF + YAML)",
@@ -47,7 +49,6 @@ _WHY_NOT = {
     "stop-study": "the stop study is R-Min's stop between links i2 and i3 (Sec. 5.3)",
     "track": "tracking (Sec. 4.3) runs the family's reference move and plant; on a "
     "mechanism use rmin_pin.mechanism.simulate",
-    "view": "the meshcat viewer shows the family's robots",
 }
 
 
@@ -173,10 +174,8 @@ def run_mechanism_simulate(mm: MechanismModel, args: argparse.Namespace) -> int:
     from rmin_pin.mechanism.gsm import forward_gsm
     from rmin_pin.mechanism.simulate import simulate_mechanism
 
-    if args.method not in ("auto", "rk4") or args.viscous or args.coulomb or args.save_trajectory:
-        raise InputError(
-            "a mechanism simulates with --method rk4 (auto), no friction, no saved trajectory"
-        )
+    if args.method not in ("auto", "rk4") or args.viscous or args.coulomb:
+        raise InputError("a mechanism simulates with --method rk4 (auto), no friction")
     assert mm.home_equilibrium is not None
     eq = mm.home_equilibrium
     if args.equilibrium is not None:
@@ -207,6 +206,9 @@ def run_mechanism_simulate(mm: MechanismModel, args: argparse.Namespace) -> int:
         "energy_final_j": float(tr.energy[-1]),
         "max_energy_balance_error_j": float(np.max(np.abs(budget - budget[0]))),
     }
+    if args.save_trajectory:  # the mechanism inside: rmin-pin view --replay plays it
+        tr.save(Path(args.out) / "trajectory", mm, {"torque_nm": tau.tolist()})
+        summary["trajectory"] = "trajectory.npz"
     return write_printed_json(Path(args.out) / "summary.json", summary)
 
 

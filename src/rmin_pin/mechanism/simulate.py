@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -20,6 +21,7 @@ from rmin_pin.dynamics.integrators import rk4_step
 from rmin_pin.errors import ClosureError, InputError, ModelError, NumericalError
 from rmin_pin.mechanism.dynamics import MechanismCoordinates, mechanism_reduced_dynamics
 from rmin_pin.mechanism.model import MechanismModel
+from rmin_pin.mechanism.saved import save_mechanism_run
 
 __all__ = ["MechanismTrajectory", "close_dependent", "simulate_mechanism"]
 
@@ -56,6 +58,17 @@ class MechanismTrajectory:
     q: np.ndarray
     energy: np.ndarray
     coordinates: tuple[str, ...]
+
+    def save(self, path: str | Path, mm: MechanismModel, scalars: dict | None = None):
+        """Write ``<stem>.json`` + ``<stem>.npz`` with the mechanism inside
+        (:mod:`rmin_pin.mechanism.saved`: replay with ``rmin-pin view --replay``); the
+        arrays ``qg``, ``qg_dot`` and ``energy`` beside ``t_s`` and ``q``. Returns the
+        two paths."""
+        extra = {"coordinates": list(self.coordinates), **(scalars or {})}
+        series = {"qg": self.qg, "qg_dot": self.qg_dot, "energy_J": self.energy}
+        return save_mechanism_run(
+            path, mm.mechanism, "simulation", self.t, self.q, extra, series
+        )
 
 
 def _energy(mm: MechanismModel, q: np.ndarray, v: np.ndarray) -> float:

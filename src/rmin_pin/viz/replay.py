@@ -8,7 +8,12 @@ A replay file is one of
   (:meth:`rmin_pin.control.tracking.TrackingResult.save`): kind ``"tracking"``;
 * ``impact.npz`` (+ ``impact.json``) of ``rmin-pin impact``
   (:class:`rmin_pin.impact.saved.SavedImpact`): kind ``"impact"``, drawn with the IFMD
-  (foam face and impactor) moving by the impactor displacement xi(t).
+  (foam face and impactor) moving by the impactor displacement xi(t);
+* a run of any mechanism, simulation or impact, whose JSON embeds the mechanism
+  (:mod:`rmin_pin.mechanism.saved`: ``rmin-pin simulate --robot 3rrr
+  --save-trajectory``, a mechanism impact): replayed on its
+  :class:`~rmin_pin.mechanism.model.MechanismModel` in a
+  :class:`~rmin_pin.viz.mechanism_viewer.MechanismViewer`.
 
 :func:`load_replay` reads one (the kind from what the JSON holds) and refuses a file of
 an unknown kind; :func:`replay_frames` checks the file's design against the robot and
@@ -36,8 +41,11 @@ from rmin_pin.core.checks import require_design
 from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.model import closure
 from rmin_pin.dynamics.simulate import Trajectory
-from rmin_pin.errors import InputError, RMinError, SavedResultError
+from rmin_pin.errors import DesignMismatchError, InputError, RMinError, SavedResultError
 from rmin_pin.impact.saved import SavedImpact
+from rmin_pin.mechanism.description import Mechanism
+from rmin_pin.mechanism.model import MechanismModel
+from rmin_pin.mechanism.saved import MECHANISM_KEY, SavedMechanismRun, load_mechanism_run
 from rmin_pin.robots.parameters import RobotParameters
 from rmin_pin.viz.animation import trajectory_frames
 from rmin_pin.viz.scene import translation
@@ -91,6 +99,10 @@ class Replay:
         The file read.
     design : RobotParameters or None
         The design the file embeds (:func:`replay_robot` builds its robot).
+    mechanism : Mechanism or None
+        The mechanism a mechanism run embeds (then ``robot`` is its name,
+        ``design_hash`` its ``mechanism_hash``, ``q`` its tree configurations and
+        ``impact.qg`` the same tree configurations).
     """
 
     kind: str
@@ -102,6 +114,7 @@ class Replay:
     impact: SavedImpact | None
     source: Path
     design: RobotParameters | None = None
+    mechanism: Mechanism | None = None
 
     def __repr__(self) -> str:
         return (
@@ -175,6 +188,11 @@ def load_replay(path: str | Path) -> Replay:
         raise ReplayFileError(f"{path}: cannot read {js.name}: {exc}") from exc
     if not isinstance(scalars, dict):
         raise ReplayFileError(f"{js}: not a replay file (no JSON object)")
+    if MECHANISM_KEY in scalars:
+        try:
+            return _mechanism_replay(load_mechanism_run(stem), path)
+        except SavedResultError as exc:
+            raise ReplayFileError(str(exc)) from None
     kind = _kind(scalars, path)
     try:
         if kind == "impact":
@@ -193,8 +211,33 @@ def load_replay(path: str | Path) -> Replay:
     return Replay(kind, run.robot, run.design_hash, run.t, run.qg, q, None, path, run.design)
 
 
-def replay_robot(replay: Replay) -> Robot:
-    """The robot of the design the replay file embeds.
+def _mechanism_replay(run: SavedMechanismRun, path: Path) -> Replay:
+    """A mechanism run as a replay; an impact's IFMD read as :class:`SavedImpact` reads
+    it (its ``qg`` then holds the tree configurations)."""
+    m = run.mechanism
+    impact = None
+    if run.kind == "impact":
+        force = run.series.get("sensor_force_N")
+        if force is None and "xi_m" in run.series and isinstance(run.summary.get("ifmd"), dict):
+            force = np.asarray(run.series["xi_m"]) * run.summary["ifmd"].get("spring_N_per_m", 0)
+        if force is None:
+            raise ReplayFileError(f"{path}: a mechanism impact without sensor_force_N or xi_m")
+        summary = {"robot": m.name, "design_hash": m.mechanism_hash, "scenario": {},
+                   **run.summary}  # fmt: skip
+        try:
+            impact = SavedImpact.from_summary(
+                summary, {"t_s": run.t, "qg": run.q, "sensor_force_N": force}, None, path
+            )
+        except SavedResultError as exc:
+            raise ReplayFileError(str(exc)) from None
+    qg = np.asarray(run.series.get("qg", run.q), dtype=float)
+    return Replay(run.kind, m.name, m.mechanism_hash, run.t, qg, run.q, impact, path,
+                  None, m)  # fmt: skip
+
+
+def replay_robot(replay: Replay) -> Robot | MechanismModel:
+    """The robot of the design the replay file embeds (the mechanism's model for a
+    mechanism run).
 
     Raises
     ------
@@ -203,6 +246,10 @@ def replay_robot(replay: Replay) -> Robot:
     """
     from rmin_pin.core.loading import load
 
+    if replay.mechanism is not None:
+        from rmin_pin.mechanism.loading import load_mechanism
+
+        return load_mechanism(replay.mechanism)
     if replay.design is None:
         raise ReplayFileError(
             f"{replay.source}: no design embedded (an older file of design "
@@ -244,7 +291,7 @@ def _check_closures(robot: Robot, replay: Replay) -> None:
 
 
 def replay_frames(
-    robot: Robot,
+    robot: Robot | MechanismModel,
     replay: Replay,
     speed: float | None = None,
     fps: float = REPLAY_FPS,
@@ -272,6 +319,8 @@ def replay_frames(
         if not (math.isfinite(value) and value > 0):
             raise InputError(f"{label} must be positive, got {value}")
     what = f"the {replay.kind} replay {replay.source}"
+    if isinstance(robot, MechanismModel) or replay.mechanism is not None:
+        return _mechanism_frames(robot, replay, speed, fps, max_frames, what)
     if replay.design_hash:
         require_design(robot, replay.design_hash, replay.robot, what)
     elif replay.robot != robot.name:
@@ -294,6 +343,48 @@ def replay_frames(
     return ReplayFrames(tf, qf, fps, speed, xi)
 
 
+def _mechanism_frames(mm, replay: Replay, speed: float, fps: float, max_frames: int,
+                      what: str) -> ReplayFrames:  # fmt: skip
+    """:func:`replay_frames` of a mechanism run: the file's mechanism must be ``mm``'s
+    (hash), its configurations must close the loops (Eq. 1) at the checked samples."""
+    if not isinstance(mm, MechanismModel) or replay.mechanism is None:
+        mine = getattr(mm, "name", type(mm).__name__)
+        raise DesignMismatchError(
+            f"{what} is of {'mechanism ' if replay.mechanism else 'design '}{replay.robot!r}, "
+            f"given to {'a robot' if not isinstance(mm, MechanismModel) else 'mechanism'} "
+            f"{mine!r}"
+        )
+    if replay.design_hash != mm.mechanism_hash:
+        raise DesignMismatchError(
+            f"{what} of mechanism {replay.robot!r} ({replay.design_hash[:8]}) given to "
+            f"mechanism {mm.name!r} ({mm.mechanism_hash[:8]})"
+        )
+    q = replay.q
+    n = replay.t.size
+    if q is None or q.shape != (n, mm.n):
+        shape = None if q is None else q.shape
+        raise ReplayFileError(
+            f"{replay.source}: q has shape {shape}, {mm.name} needs ({n}, {mm.n})"
+        )
+    for i in np.unique(np.linspace(0, n - 1, min(n, _CHECKED_SAMPLES)).astype(int)):
+        mm.kinematics(q[i])
+        gap = float(np.abs(mm.closure(q[i])[0]).max(initial=0.0))
+        if not gap <= CLOSURE_TOL:
+            raise ReplayFileError(
+                f"{replay.source}: q at t = {replay.t[i]:.6g} s leaves the loops open by "
+                f"{gap:.3g} m (Eq. 1): not a run of {mm.name}"
+            )
+    t = replay.t
+    span = float(t[-1] - t[0])
+    if int(math.floor(span / speed * fps + 1e-9)) + 1 > max_frames:
+        fps = (max_frames - 1) * speed / span
+    tf, qf = trajectory_frames(t, q, mm.n, fps / speed)
+    xi = None if replay.impact is None else np.interp(tf, t, replay.impact.xi)
+    if not np.isfinite(qf).all() or (xi is not None and not np.isfinite(xi).all()):
+        raise ReplayFileError(f"{replay.source}: the replay gives poses that are not finite")
+    return ReplayFrames(tf, qf, fps, speed, xi)
+
+
 def show_replay(
     viewer,
     replay: Replay,
@@ -309,7 +400,8 @@ def show_replay(
     a view or framed before. Play it with the page's *Open Controls
     -> Animations* (play, pause, time slider). See :func:`replay_frames`.
     """
-    frames = replay_frames(viewer.robot, replay, speed, fps, max_frames)
+    model = viewer.mm if hasattr(viewer, "mm") else viewer.robot
+    frames = replay_frames(model, replay, speed, fps, max_frames)
     overlay_poses = None
     extra = None
     imp = replay.impact
