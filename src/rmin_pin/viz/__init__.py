@@ -1,7 +1,9 @@
 """Visualisation: the meshcat viewer, its backends, a headless browser for
 screenshots, and the matplotlib figures of the report.
 
-Modules: :mod:`~rmin_pin.viz.viewer` (:class:`RobotViewer`), built on
+Modules: :mod:`~rmin_pin.viz.viewer` (:class:`RobotViewer`, the R-Min family) and
+:mod:`~rmin_pin.viz.mechanism_viewer` (:class:`MechanismViewer`, any planar mechanism:
+:mod:`~rmin_pin.viz.mechanism_scene`), both :mod:`~rmin_pin.viz.scene_viewer`, built on
 :mod:`~rmin_pin.viz.scene` (camera, URDF visuals), :mod:`~rmin_pin.viz.overlays`
 (polylines, ellipses, the IFMD, markers) and :mod:`~rmin_pin.viz.animation`
 (trajectories as clips); :mod:`~rmin_pin.viz.sliders` (:func:`motor_sliders`, notebook
@@ -19,6 +21,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from rmin_pin.viz.browser import find_chromium, screenshot
+    from rmin_pin.viz.mechanism_viewer import MechanismViewer
     from rmin_pin.viz.meshcat_backends import LocalServer, OfflineWindow, start_local_server
     from rmin_pin.viz.sliders import motor_sliders
     from rmin_pin.viz.viewer import RobotViewer
@@ -26,6 +29,7 @@ if TYPE_CHECKING:
 #: Module of each public name (imported by :func:`__getattr__` when first asked for).
 _EXPORTS = {
     "LocalServer": "rmin_pin.viz.meshcat_backends",
+    "MechanismViewer": "rmin_pin.viz.mechanism_viewer",
     "OfflineWindow": "rmin_pin.viz.meshcat_backends",
     "RobotViewer": "rmin_pin.viz.viewer",
     "find_chromium": "rmin_pin.viz.browser",
@@ -36,6 +40,7 @@ _EXPORTS = {
 
 __all__ = [
     "LocalServer",
+    "MechanismViewer",
     "OfflineWindow",
     "RobotViewer",
     "find_chromium",

@@ -46,6 +46,13 @@ import pinocchio as pin
 
 from rmin_pin.mechanism.model import MechanismModel, PointRef
 from rmin_pin.viz.fixtures import BASE_COLOR, MOTOR_COLOR, label_part, label_pose
+from rmin_pin.viz.mechanism_geometry import (
+    SAME,
+    base_anchors,
+    body_points,
+    convex_hull,
+    drawn_joints,
+)
 from rmin_pin.viz.overlays import OverlayPart
 from rmin_pin.viz.scene import hex_color, meshcat_module, meshcat_visual, ribbon, translation
 
@@ -59,7 +66,6 @@ __all__ = [
     "SPRING_COLOR",
     "MechanismScene",
     "SceneNode",
-    "drawn_joints",
 ]
 
 LINK_COLOR = 0x3D6FA8  #: links without a URDF colour (steel blue)
@@ -78,7 +84,6 @@ PLATE_DEPTH = 0.006  # [m] y of the plates, just behind the links' axes
 MOTOR_RADIUS = 0.032  # [m]
 MOTOR_LENGTH = 0.05  # [m] along y, behind the plane
 MOTOR_DEPTH = 0.02  # [m] y of the motor's front face
-_SAME = 1e-9  # [m] two points closer than this are one
 
 
 @dataclass(frozen=True)
@@ -107,30 +112,6 @@ class SceneNode:
     parts: tuple[OverlayPart, ...]
 
 
-def drawn_joints(mm: MechanismModel) -> tuple[str, ...]:
-    """The joints of the tree the scene draws (see the module docstring).
-
-    A joint is hardware unless it is a coordinate of a floating body: an unactuated,
-    spring-free prismatic joint, or an unactuated, spring-free joint carried by one
-    (the 3-RRR platform's ``x``, ``z`` and ``phi``). The closures are drawn apart
-    (:attr:`MechanismScene.closure_joints`).
-    """
-    m = mm.mechanism
-    held = set(m.actuated) | {s.joint for s in m.linear_springs if s.joint is not None}
-    held |= {s.joint for s in m.torsion_springs}
-    model = mm.model
-    floating: set[int] = set()
-    out = []
-    for j in range(1, model.njoints):  # parents come before children
-        name = model.names[j]
-        prismatic = not mm.revolute[model.joints[j].idx_v]
-        if name not in held and (prismatic or int(model.parents[j]) in floating):
-            floating.add(j)
-        else:
-            out.append(name)
-    return tuple(out)
-
-
 def _material(color: int, opacity: float = 1.0):
     mc = meshcat_module()
     return mc.geometry.MeshPhongMaterial(
@@ -149,27 +130,6 @@ def _segment_pose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     pose[:3, :3] = np.column_stack([x, d, np.cross(x, d)])
     pose[:3, 3] = 0.5 * (a + b)
     return pose
-
-
-def _hull(points: np.ndarray) -> np.ndarray:
-    """Convex hull (counter-clockwise) of 2-D points (monotone chain)."""
-    pts = sorted({(round(p[0], 12), round(p[1], 12)) for p in points})
-    if len(pts) < 3:
-        return np.array(pts)
-
-    def half(seq):
-        out: list = []
-        for p in seq:
-            while len(out) >= 2:
-                (ax, az), (bx, bz) = out[-2], out[-1]
-                if (bx - ax) * (p[1] - az) - (bz - az) * (p[0] - ax) > 1e-15:
-                    break
-                out.pop()
-            out.append(p)
-        return out
-
-    lower, upper = half(pts), half(reversed(pts))
-    return np.array(lower[:-1] + upper[:-1])
 
 
 def _plate(points2: np.ndarray, color: int, opacity: float, depth: float) -> OverlayPart:
@@ -243,22 +203,6 @@ class MechanismScene:
                 return f.name
         return self.model.names[j]
 
-    def _body_points(self, j: int) -> np.ndarray:
-        """Points (x, y, z) of body j in its joint frame: its origin, its child joints,
-        its frames and the mechanism's points on it."""
-        model, mm = self.model, self.mm
-        pts = [np.zeros(3)]
-        pts += [model.jointPlacements[c].translation for c in range(1, model.njoints)
-                if model.parents[c] == j]  # fmt: skip
-        pts += [f.placement.translation for f in model.frames if f.parentJoint == j]
-        refs = [p for pair in mm.closure_points for p in pair] + list(mm.points.values())
-        pts += [p.offset for p in refs if p.joint == j]
-        out: list[np.ndarray] = []
-        for p in pts:
-            if all(np.linalg.norm(p - o) > _SAME for o in out):
-                out.append(np.asarray(p, float))
-        return np.array(out)
-
     def _links(self) -> None:
         mm = self.mm
         by_joint: dict[int, list] = {}
@@ -290,11 +234,11 @@ class MechanismScene:
     def _plate_parts(self, j: int, color: int, opacity: float) -> list[OverlayPart]:
         """Tubes joining body j's points (a bar, or a plate and its edges)."""
         mc = meshcat_module()
-        pts = self._body_points(j)
+        pts = body_points(self.mm, j)
         if len(pts) < 2:
             return []
         xz = pts[:, [0, 2]]
-        hull = _hull(xz)
+        hull = convex_hull(xz)
         parts: list[OverlayPart] = []
         if len(hull) >= 3:
             parts.append(_plate(hull, color, opacity, PLATE_DEPTH))
@@ -308,7 +252,7 @@ class MechanismScene:
         for k, (a, b) in enumerate(edges):
             a3, b3 = np.array([a[0], 0.0, a[1]]), np.array([b[0], 0.0, b[1]])
             length = float(np.linalg.norm(b3 - a3))
-            if length <= _SAME:
+            if length <= SAME:
                 continue
             pose = _segment_pose(a3, b3) @ np.diag([1.0, length, 1.0, 1.0])
             parts.append(OverlayPart(f"tube_{k}", tube, _material(color), pose))
@@ -380,16 +324,8 @@ class MechanismScene:
     def _base(self) -> None:
         """Ground marks under the base's joints, and their outline."""
         mc = meshcat_module()
-        model, mm = self.model, self.mm
-        anchors: list[np.ndarray] = []
-        for j in range(1, model.njoints):
-            hardware = mm.revolute[model.joints[j].idx_v] or model.names[j] in mm.mechanism.actuated
-            if model.parents[j] == 0 and hardware:
-                anchors.append(model.jointPlacements[j].translation[[0, 2]])
-        unique: list[np.ndarray] = []
-        for a in anchors:
-            if all(np.linalg.norm(a - u) > _SAME for u in unique):
-                unique.append(a)
+        mm = self.mm
+        unique = list(base_anchors(mm))
         material = mc.geometry.MeshBasicMaterial(color=hex_color(BASE_COLOR), side=2)
         depth = MOTOR_DEPTH + MOTOR_LENGTH + 0.004
         for k, a in enumerate(unique):
@@ -402,13 +338,13 @@ class MechanismScene:
                 )  # fmt: skip
             )
         if len(unique) >= 2:
-            hull = _hull(np.array(unique))
+            hull = convex_hull(np.array(unique))
             line = np.vstack([hull, hull[:1]]) if len(hull) >= 3 else hull
             self.fixed_parts.append(_band(line, 0.01, depth, BASE_COLOR, "frame"))
         self.anchors = np.array(unique).reshape(-1, 2)
         for name, ref in list(self.labels.items()):  # base points other than joints:
             at = ref.offset[[0, 2]]  # auxiliary points of working-mode conditions
-            if ref.joint == 0 and all(np.linalg.norm(at - u) > _SAME for u in unique):
+            if ref.joint == 0 and all(np.linalg.norm(at - u) > SAME for u in unique):
                 del self.labels[name]
 
     # ------------------------------------------------------------------- poses
@@ -456,7 +392,7 @@ class MechanismScene:
         pts = [p[[0, 2], 3] for p in poses.values()]
         for j in range(1, self.model.njoints):
             M = self.data.oMi[j]
-            pts += [(M.translation + M.rotation @ p)[[0, 2]] for p in self._body_points(j)]
+            pts += [(M.translation + M.rotation @ p)[[0, 2]] for p in body_points(self.mm, j)]
         pts += [p + LABEL_OFFSET + 0.04 for p in (self.world(r) for r in self.labels.values())]
         pts += list(self.anchors - [0.0, 0.03])
         for ends in self.springs.values():
