@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rmin_pin.errors import InputError
+from rmin_pin.errors import InputError, RMinError
 from rmin_pin.mechanism.builtins import MECHANISM_NAMES
 from rmin_pin.mechanism.model import MechanismModel
 
@@ -286,6 +286,17 @@ def run_mechanism_workspace(mm: MechanismModel, args: argparse.Namespace) -> int
         "cells": {s.name.lower(): int(np.count_nonzero(ws.status == s)) for s in CellStatus},
     }
     atomic_write_text(out / f"workspace_{name}.json", json.dumps(summary, indent=2) + "\n")
-    plt.close(plot_mechanism_workspace(ws, name, out / f"workspace_{name}.png"))
+    q, label = mm.home_equilibrium.q, "mechanism at home"
+    if mm.mechanism.output.kind == "pose" and phi != mm.home_equilibrium.output[2]:
+        from rmin_pin.mechanism.gsm import inverse_gsm
+
+        home = mm.home_equilibrium.output
+        try:  # the mechanism at home turned to the slice's orientation, if it has one there
+            q = inverse_gsm(mm, [home[0], home[1], phi], guess=mm.home_equilibrium).q
+            label = f"mechanism at home, φ = {math.degrees(phi):.4g}°"
+        except RMinError:
+            label = "mechanism at home (φ of home)"
+    png = out / f"workspace_{name}.png"
+    plt.close(plot_mechanism_workspace(ws, name, png, mm, q, label))
     print(json.dumps(summary, indent=2))
     return 0
