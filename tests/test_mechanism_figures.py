@@ -27,9 +27,10 @@ def test_border_segments_of_a_map_drawn_by_hand():
 
     Borders of the reachable cells {OK, TQ} by hand: towards NS or the grid's edge
     (reach), WM (working mode), the type-2 cell, and OK|TQ (torque)."""
-    status = np.array([[S.WORKING_MODE, S.OK, S.OK, S.NO_SOLUTION],
-                       [S.NO_SOLUTION, S.OK, S.TORQUE, S.NO_SOLUTION],
-                       [S.NO_SOLUTION, S.NO_SOLUTION, S.NO_SOLUTION, S.SINGULAR]], np.int8)  # fmt: skip
+    NS = S.NO_SOLUTION
+    status = np.array([[S.WORKING_MODE, S.OK, S.OK, NS],
+                       [NS, S.OK, S.TORQUE, NS],
+                       [NS, NS, NS, S.SINGULAR]], np.int8)  # fmt: skip
     sing = np.full(status.shape, -1, np.int8)
     sing[2, 3] = MechanismSingularity.TYPE2
     ws = MechanismWorkspace(np.array([0.0, 0.1, 0.2, 0.3]), np.array([0.0, 0.1, 0.2]), status,
@@ -71,7 +72,8 @@ def test_workspace_figure_names_the_slice_the_causes_and_draws_the_mechanism(coa
     pin.updateFramePlacements(model, data)
     want = [data.oMi[model.getJointId(n)].translation[[0, 2]]
             for n in ("theta1", "psi1", "theta2", "psi2", "theta3", "psi3")]  # fmt: skip
-    want += [data.oMf[model.getFrameId(c.frame2)].translation[[0, 2]] for c in mm.mechanism.closures]
+    for c in mm.mechanism.closures:
+        want.append(data.oMf[model.getFrameId(c.frame2)].translation[[0, 2]])
     (circles,) = [ln for ln in ax.lines if ln.get_marker() == "o" and ln.get_mfc() == "white"]
     drawn = np.column_stack(circles.get_data())
     assert len(drawn) == len(want) == 9
