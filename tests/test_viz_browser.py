@@ -180,3 +180,53 @@ def test_impact_replay_frames_show_the_motion(tmp_path):
         np.testing.assert_allclose(tip_centroid(png), project(viewer, p[j])[0], atol=4.0)
     a, b = (mpimg.imread(s)[..., :3] for s in shots)
     assert np.mean(np.abs(a - b).max(-1) > 0.2) > 0.001  # the two frames differ
+
+
+def test_mechanism_scene_screenshot_shows_the_3rrr(tmp_path):
+    """The 3-RRR at home in headless Chromium: a gold joint at each A_i, C_i (tree
+    joints) and B_i (closures), the orange platform plate around the centroid of the
+    B_i, the red output point at the platform's centre (the mechanism's named points,
+    projected by the camera model above); hidden, the platform and joints are gone."""
+    from rmin_pin.mechanism.loading import load_mechanism
+    from rmin_pin.viz.mechanism_viewer import MechanismViewer
+    from rmin_pin.viz.scene import FOV
+
+    mm = load_mechanism("3rrr")
+    viewer = MechanismViewer(mm, server=False)
+    viewer.display_equilibrium(mm.home_equilibrium)
+    html = viewer.save_html(tmp_path / "3rrr.html")
+    im = mpimg.imread(screenshot(html, tmp_path / "3rrr.png", size=(W, H)))[..., :3]
+    r, g, b = im[..., 0], im[..., 1], im[..., 2]
+    gold = (r > 0.75) & (g > 0.55) & (g < 0.72) & (b < 0.16)
+    plate = (r > 0.9) & (g > 0.55) & (g < 0.7) & (b > 0.22) & (b < 0.36)
+    red = (r > 0.45) & (g < 0.3) & (b < 0.3) & (r - g > 0.25)  # its lit and shaded sides
+    for m in (gold, plate, red):
+        m[:GUI_BAR] = False
+    mm.kinematics(mm.home_equilibrium.q)
+    ys, xs = np.nonzero(gold)
+    pixels = np.column_stack([xs, ys]).astype(float)
+    for i in (1, 2, 3):
+        for name in (f"A{i}", f"C{i}", f"B{i}"):
+            at = project(viewer, mm.named_point(name))[0]
+            assert np.linalg.norm(pixels - at, axis=1).min() < 4.0, name
+    b_points = np.array([mm.named_point(f"B{i}") for i in (1, 2, 3)])
+    ys, xs = np.nonzero(plate)
+    assert len(xs) > 200
+    centre = project(viewer, b_points.mean(axis=0))[0]
+    np.testing.assert_allclose([xs.mean(), ys.mean()], centre, atol=6.0)
+    ys, xs = np.nonzero(red)
+    assert len(xs) > 30
+    # the sphere lies in front of the plane, at depth y < 0: nearer the camera, farther
+    # from the image centre by D / (D + y) (D the camera's distance to the plane)
+    y = viewer.scene_poses(mm.home_equilibrium.q)["output/point"][1, 3]
+    D = 0.5 * viewer.view_height / np.tan(np.radians(FOV) / 2)
+    flat = project(viewer, mm.home_equilibrium.output[:2])[0]
+    output = np.array([W / 2, H / 2]) + (flat - [W / 2, H / 2]) * D / (D + y)
+    np.testing.assert_allclose([xs.mean(), ys.mean()], output, atol=2.0)
+    viewer.set_visible("platform", False)
+    viewer.set_visible("joints", False)
+    html = viewer.save_html(tmp_path / "hidden.html")
+    im = mpimg.imread(screenshot(html, tmp_path / "hidden.png", size=(W, H)))[..., :3]
+    r, g, b = im[..., 0], im[..., 1], im[..., 2]
+    assert not ((r > 0.9) & (g > 0.55) & (g < 0.7) & (b > 0.22) & (b < 0.36))[GUI_BAR:].any()
+    assert ((r > 0.75) & (g > 0.55) & (g < 0.72) & (b < 0.16))[GUI_BAR:].sum() < 20
