@@ -10,13 +10,13 @@ One schema serves every saved run of a mechanism (``rmin-pin simulate --robot 3r
     content hash of the :class:`~rmin_pin.mechanism.description.Mechanism`
     (``mechanism_hash``), its closure YAML (:func:`~rmin_pin.mechanism.files.mechanism_yaml`)
     and its URDF text —, ``"kind"`` (``"simulation"`` or ``"impact"``; an impact is also
-    known by its ``"ifmd"`` table, that of :class:`rmin_pin.impact.saved.SavedImpact`),
+    known by its ``"ifmd"`` table, that of :class:`rmin_pin.impact.scenario.saved.SavedImpact`),
     whatever else the writer keeps, and a ``digest`` of it all
     (:func:`rmin_pin.robots.embedded.sealed`; a file without one is read unchecked);
 ``<stem>.npz``
     ``t_s`` (or ``t``), the times [s], shape (N,), and ``q``, the tree configuration of
     the mechanism's Pinocchio model at those times, shape (N, nq); an impact adds the
-    IFMD's displacement as :class:`~rmin_pin.impact.saved.SavedImpact` keeps it (the
+    IFMD's displacement as :class:`~rmin_pin.impact.scenario.saved.SavedImpact` keeps it (the
     sensor force ``sensor_force_N`` [N], ``xi = force / kh``, or ``xi_m`` [m]).
 
 :func:`load_mechanism_run` rebuilds the mechanism from the embedded YAML and URDF

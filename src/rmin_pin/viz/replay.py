@@ -7,7 +7,7 @@ A replay file is one of
 * ``tracking_<robot>.npz`` (+ ``.json``) of ``rmin-pin track``
   (:meth:`rmin_pin.control.tracking.TrackingResult.save`): kind ``"tracking"``;
 * ``impact.npz`` (+ ``impact.json``) of ``rmin-pin impact``
-  (:class:`rmin_pin.impact.saved.SavedImpact`): kind ``"impact"``, drawn with the IFMD
+  (:class:`rmin_pin.impact.scenario.saved.SavedImpact`): kind ``"impact"``, drawn with the IFMD
   (foam face and impactor) moving by the impactor displacement xi(t);
 * a run of any mechanism, simulation or impact, whose JSON embeds the mechanism
   (:mod:`rmin_pin.mechanism.saved`: ``rmin-pin simulate --robot 3rrr
@@ -42,7 +42,7 @@ from rmin_pin.core.robot import Robot
 from rmin_pin.dynamics.model import closure
 from rmin_pin.dynamics.simulate import Trajectory
 from rmin_pin.errors import DesignMismatchError, InputError, RMinError, SavedResultError
-from rmin_pin.impact.saved import SavedImpact
+from rmin_pin.impact.scenario.saved import SavedImpact
 from rmin_pin.mechanism.description import Mechanism
 from rmin_pin.mechanism.model import MechanismModel
 from rmin_pin.mechanism.saved import MECHANISM_KEY, SavedMechanismRun, load_mechanism_run
