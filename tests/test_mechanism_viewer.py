@@ -193,9 +193,11 @@ def run_3rrr():
     return mm, simulate_mechanism(mm, coords, q0, np.zeros(ng), eq.motor_torques, 0.04, 0.002)
 
 
-def test_a_mechanism_impact_file_written_by_hand_plays(run_3rrr, tmp_path):
+@pytest.mark.parametrize("layout", ["sensor_force", "xi"])
+def test_a_mechanism_impact_file_written_by_hand_plays(run_3rrr, tmp_path, layout):
     """The schema of a mechanism impact (impact.json with the mechanism, impact.npz with
-    t, q and the sensor force), written here by hand, plays in the viewer."""
+    t, q and the IFMD's displacement: the sensor force as SavedImpact keeps it, or xi),
+    written here by hand, plays in the viewer."""
     mm, tr = run_3rrr
     m = mm.mechanism
     kh = 75_000.0
@@ -208,7 +210,11 @@ def test_a_mechanism_impact_file_written_by_hand_plays(run_3rrr, tmp_path):
                  "face_width_m": 0.05, "foam_thickness_m": 0.02, "center_m": [0.1, 0.0]},
     }  # fmt: skip
     (tmp_path / "impact.json").write_text(json.dumps(summary))
-    save_series(tmp_path / "impact.npz", {"t_s": tr.t, "q": tr.q, "sensor_force_N": force})
+    if layout == "xi":
+        series = {"t": tr.t, "q": tr.q, "xi": force / kh}
+    else:
+        series = {"t_s": tr.t, "q": tr.q, "sensor_force_N": force}
+    save_series(tmp_path / "impact.npz", series)
     replay = load_replay(tmp_path / "impact.npz")
     assert replay.kind == "impact" and replay.mechanism is not None
     assert replay.design_hash == m.mechanism_hash

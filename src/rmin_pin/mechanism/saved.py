@@ -17,7 +17,7 @@ One schema serves every saved run of a mechanism (``rmin-pin simulate --robot 3r
     ``t_s`` (or ``t``), the times [s], shape (N,), and ``q``, the tree configuration of
     the mechanism's Pinocchio model at those times, shape (N, nq); an impact adds the
     IFMD's displacement as :class:`~rmin_pin.impact.scenario.saved.SavedImpact` keeps it (the
-    sensor force ``sensor_force_N`` [N], ``xi = force / kh``, or ``xi_m`` [m]).
+    sensor force ``sensor_force_N`` [N], ``xi = force / kh``, or ``xi`` or ``xi_m`` [m]).
 
 :func:`load_mechanism_run` rebuilds the mechanism from the embedded YAML and URDF
 (:func:`~rmin_pin.mechanism.files.parse_mechanism`) and refuses one whose hash is not the

@@ -218,10 +218,11 @@ def _mechanism_replay(run: SavedMechanismRun, path: Path) -> Replay:
     impact = None
     if run.kind == "impact":
         force = run.series.get("sensor_force_N")
-        if force is None and "xi_m" in run.series and isinstance(run.summary.get("ifmd"), dict):
-            force = np.asarray(run.series["xi_m"]) * run.summary["ifmd"].get("spring_N_per_m", 0)
+        xi = run.series.get("xi_m", run.series.get("xi"))
+        if force is None and xi is not None and isinstance(run.summary.get("ifmd"), dict):
+            force = np.asarray(xi) * run.summary["ifmd"].get("spring_N_per_m", 0)
         if force is None:
-            raise ReplayFileError(f"{path}: a mechanism impact without sensor_force_N or xi_m")
+            raise ReplayFileError(f"{path}: a mechanism impact without sensor_force_N or xi")
         summary = {"robot": m.name, "design_hash": m.mechanism_hash, "scenario": {},
                    **run.summary}  # fmt: skip
         try:
