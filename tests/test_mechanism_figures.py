@@ -13,7 +13,11 @@ import pytest
 from rmin_pin.mechanism.kinematostatics import MechanismSingularity
 from rmin_pin.mechanism.loading import load_mechanism
 from rmin_pin.mechanism.workspace import CellStatus, MechanismWorkspace, mechanism_workspace
-from rmin_pin.viz.plots_mechanism import border_segments, plot_mechanism_workspace
+from rmin_pin.viz.plots_mechanism import (
+    border_segments,
+    plot_mechanism_singularities,
+    plot_mechanism_workspace,
+)
 
 S = CellStatus
 
@@ -80,4 +84,25 @@ def test_workspace_figure_names_the_slice_the_causes_and_draws_the_mechanism(coa
     for w in want:
         assert np.min(np.linalg.norm(drawn - w, axis=1)) < 1e-9
     assert (tmp_path / "w.png").stat().st_size > 10_000
+    plt.close(fig)
+
+
+def test_singularity_figure_shows_the_maps_inverse_condition_numbers(coarse_3rrr, tmp_path):
+    """Both panels image the map's icn of G_AD and G_PD; the numbers are finite in
+    (0, 1] on every solved regular cell, and a stretched leg (a cell on the reach
+    border) is nearer a type-1 singularity than the home pose (its serial chain is
+    nearly straight there: the geometry, not the classifier, says so)."""
+    mm, ws = coarse_3rrr
+    fig = plot_mechanism_singularities(ws, "3rrr", tmp_path / "s.png", mm)
+    images = [ax.get_images()[0].get_array() for ax in fig.axes if ax.get_images()]
+    for image, icn in zip(images, (ws.icn_type1, ws.icn_type2), strict=True):
+        inside = (ws.status == S.OK) | (ws.status == S.TORQUE)
+        assert np.all((icn[inside] > 0) & (icn[inside] <= 1))
+        np.testing.assert_allclose(np.ma.filled(image, np.nan)[inside], icn[inside])
+    inside = (ws.status == S.OK) | (ws.status == S.TORQUE)
+    beyond = np.pad(ws.status == S.NO_SOLUTION, 1)  # cells with an unreachable neighbour
+    edge = inside & (beyond[2:, 1:-1] | beyond[:-2, 1:-1] | beyond[1:-1, 2:] | beyond[1:-1, :-2])
+    near = ws.icn_type1[edge]
+    home = ws.icn_type1[np.argmin(abs(ws.z)), np.argmin(abs(ws.x))]
+    assert near.size and near.min() < 0.5 * home, (near.min(), home)
     plt.close(fig)

@@ -217,7 +217,10 @@ def run_mechanism_workspace(mm: MechanismModel, args: argparse.Namespace) -> int
 
     from rmin_pin.files import atomic_write_text
     from rmin_pin.mechanism.workspace import CellStatus, mechanism_workspace
-    from rmin_pin.viz.plots_mechanism import plot_mechanism_workspace
+    from rmin_pin.viz.plots_mechanism import (
+        plot_mechanism_singularities,
+        plot_mechanism_workspace,
+    )
 
     if not (math.isfinite(args.resolution) and args.resolution > 0):
         raise InputError(f"--resolution must be a positive length [m], got {args.resolution}")
@@ -237,6 +240,8 @@ def run_mechanism_workspace(mm: MechanismModel, args: argparse.Namespace) -> int
         status=ws.status,
         max_torque=ws.max_torque,
         singularity=ws.singularity,
+        icn_type1=np.asarray(ws.icn_type1, float),
+        icn_type2=np.asarray(ws.icn_type2, float),
     )
     summary = {
         "mechanism": name,
@@ -262,5 +267,7 @@ def run_mechanism_workspace(mm: MechanismModel, args: argparse.Namespace) -> int
             label = "mechanism at home (φ of home)"
     png = out / f"workspace_{name}.png"
     plt.close(plot_mechanism_workspace(ws, name, png, mm, q, label))
+    png = out / f"singularities_{name}.png"
+    plt.close(plot_mechanism_singularities(ws, name, png, mm, q, label))
     print(json.dumps(summary, indent=2))
     return 0

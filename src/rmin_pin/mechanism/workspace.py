@@ -59,6 +59,10 @@ class MechanismWorkspace:
     singularity : numpy.ndarray
         :class:`MechanismSingularity` per solved cell (-1 elsewhere).
     resolution, orientation, torque_limit : float
+    icn_type1, icn_type2 : numpy.ndarray or None
+        Inverse condition numbers of ``G_AD`` (type 1) and ``G_PD`` (type 2) per cell
+        whose equilibrium is stable and in the working mode (NaN elsewhere): how far
+        each cell is from a singularity (1: far, 0: singular).
     """
 
     x: np.ndarray
@@ -69,6 +73,8 @@ class MechanismWorkspace:
     resolution: float
     orientation: float
     torque_limit: float
+    icn_type1: np.ndarray | None = None
+    icn_type2: np.ndarray | None = None
 
     @property
     def area(self) -> float:
@@ -86,17 +92,22 @@ def _target(mm: MechanismModel, x: float, z: float, phi: float) -> np.ndarray:
     return np.array([x, z, phi]) if mm.mechanism.output.size == 3 else np.array([x, z])
 
 
-def _classify(mm, eq: MechanismEquilibrium, limit: float) -> tuple[CellStatus, int]:
+def _classify(
+    mm, eq: MechanismEquilibrium, limit: float
+) -> tuple[CellStatus, int, tuple[float, float]]:
+    """Status, singularity class and (type-1, type-2) inverse condition numbers."""
+    none = (math.nan, math.nan)
     if eq.violations:
-        return CellStatus.WORKING_MODE, -1
+        return CellStatus.WORKING_MODE, -1, none
     if not eq.stable:
-        return CellStatus.UNSTABLE, -1
-    kind = mechanism_kinemato_static(mm, eq).singularity
-    if kind != MechanismSingularity.REGULAR:
-        return CellStatus.SINGULAR, int(kind)
+        return CellStatus.UNSTABLE, -1, none
+    ks = mechanism_kinemato_static(mm, eq)
+    icn = (ks.icn_type1, ks.icn_type2)
+    if ks.singularity != MechanismSingularity.REGULAR:
+        return CellStatus.SINGULAR, int(ks.singularity), icn
     if eq.torque_ratio > limit:
-        return CellStatus.TORQUE, 0
-    return CellStatus.OK, 0
+        return CellStatus.TORQUE, 0, icn
+    return CellStatus.OK, 0, icn
 
 
 def _start(mm: MechanismModel, home: MechanismEquilibrium, x0, z0, phi) -> MechanismEquilibrium:
@@ -140,7 +151,8 @@ def mechanism_workspace(
     x0 = round(float(home.output[0]) / resolution) * resolution
     z0 = round(float(home.output[1]) / resolution) * resolution
     first = _start(mm, home, x0, z0, orientation)
-    cells: dict[tuple[int, int], tuple[CellStatus, int, float]] = {}
+    cells: dict[tuple[int, int], tuple[CellStatus, int, float, tuple[float, float]]] = {}
+    unsolved = (math.nan, math.nan)
     queue: deque[tuple[tuple[int, int], MechanismEquilibrium]] = deque([((0, 0), first)])
     seen = {(0, 0)}
     while queue:
@@ -149,13 +161,13 @@ def mechanism_workspace(
         try:
             eq = inverse_gsm(mm, target, guess=guess, check_working_mode=False)
         except (ConvergenceError, NoEquilibriumError):
-            cells[(i, j)] = (CellStatus.NO_SOLUTION, -1, math.nan)
+            cells[(i, j)] = (CellStatus.NO_SOLUTION, -1, math.nan, unsolved)
             continue
         if float(np.max(np.abs(eq.q - guess.q))) > BRANCH_JUMP:
-            cells[(i, j)] = (CellStatus.NO_SOLUTION, -1, math.nan)
+            cells[(i, j)] = (CellStatus.NO_SOLUTION, -1, math.nan, unsolved)
             continue
-        status, kind = _classify(mm, eq, limit)
-        cells[(i, j)] = (status, kind, eq.torque_ratio)
+        status, kind, icn = _classify(mm, eq, limit)
+        cells[(i, j)] = (status, kind, eq.torque_ratio, icn)
         if status not in (CellStatus.OK, CellStatus.TORQUE):
             continue
         for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
@@ -175,10 +187,13 @@ def mechanism_workspace(
     status_map = np.zeros((nz, nx), np.int8)
     torque = np.full((nz, nx), np.nan)
     sing = np.full((nz, nx), -1, np.int8)
-    for (i, j), (st, kind, tau) in cells.items():
+    icn1, icn2 = np.full((nz, nx), np.nan), np.full((nz, nx), np.nan)
+    for (i, j), (st, kind, tau, icn) in cells.items():
         status_map[i - imin, j - jmin] = st
         sing[i - imin, j - jmin] = kind
         torque[i - imin, j - jmin] = tau
+        icn1[i - imin, j - jmin], icn2[i - imin, j - jmin] = icn
     x = x0 + resolution * np.arange(jmin, jmin + nx)
     z = z0 + resolution * np.arange(imin, imin + nz)
-    return MechanismWorkspace(x, z, status_map, torque, sing, resolution, orientation, limit)
+    return MechanismWorkspace(x, z, status_map, torque, sing, resolution, orientation, limit,
+                              icn1, icn2)  # fmt: skip

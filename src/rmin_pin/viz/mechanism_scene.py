@@ -19,7 +19,7 @@ meshcat objects, one node per thing a designer looks for, by path under the scen
     :func:`drawn_joints`); each loop closure (a pin joint of the real mechanism) a
     gold disc at its point;
 ``springs/<joint>`` and ``springs/<name>``
-    a torsion spring as a green spiral on its joint, a linear spring as a green zigzag
+    a torsion spring as a teal spiral on its joint, a linear spring as a teal zigzag
     between its two ends (stretched with them: the node is scaled along its x axis);
 ``motors/<joint>``
     each motor a slate housing about the joint axis, behind the plane, fixed to the
@@ -73,7 +73,7 @@ MOTOR_LINK_COLOR = 0x40464F  #: a link driven by a motor (dark grey)
 PLATFORM_COLOR = 0xF28E2B  #: the output body of a pose output (orange)
 OUTPUT_COLOR = 0xD62728  #: the output point (red)
 JOINT_COLOR = 0xD4A017  #: joints (gold)
-SPRING_COLOR = 0x2CA02C  #: springs (green)
+SPRING_COLOR = 0x00A6A6  #: springs (teal: apart from the green preload rod of R-Min)
 LABEL_OFFSET = np.array([0.025, 0.025])  #: label of a named point, from the point [m]
 _DEFAULT_URDF_RGBA = (0.9, 0.9, 0.9, 1.0)  #: Pinocchio's colour of a visual without one
 TUBE_RADIUS = 0.008  # [m] joint-to-joint tubes

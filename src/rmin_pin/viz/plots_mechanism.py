@@ -1,4 +1,4 @@
-"""Figure of a mechanism's workspace map: the cells, their borders by cause, the mechanism.
+"""Figures of a mechanism's workspace map: cells, borders by cause, singularities, the mechanism.
 
 :func:`plot_mechanism_workspace` draws a :class:`~rmin_pin.mechanism.workspace.MechanismWorkspace`
 — the plane of a point output, or the constant-orientation slice of a pose output — as
@@ -17,7 +17,9 @@
   (:mod:`rmin_pin.viz.mechanism_geometry`).
 
 The title names the output (point of a frame, or pose at ``phi`` in degrees), the torque
-limit and the areas in m².
+limit and the areas in m². :func:`plot_mechanism_singularities` draws, over the same
+borders and mechanism, how far each cell is from a type-1 and a type-2 singularity
+(the inverse condition numbers the map keeps).
 """
 
 from __future__ import annotations
@@ -30,11 +32,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pinocchio as pin
 from matplotlib.collections import LineCollection
-from matplotlib.colors import ListedColormap
+from matplotlib.colors import ListedColormap, LogNorm
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon
 
+from rmin_pin.errors import InputError
 from rmin_pin.mechanism.kinematostatics import MechanismSingularity
 from rmin_pin.mechanism.workspace import CellStatus, MechanismWorkspace
 from rmin_pin.viz.mechanism_geometry import base_anchors, body_points, convex_hull, drawn_joints
@@ -43,7 +46,13 @@ from rmin_pin.viz.plots_common import save_figure
 if TYPE_CHECKING:
     from rmin_pin.mechanism.model import MechanismModel
 
-__all__ = ["BORDER_CAUSES", "border_segments", "draw_mechanism", "plot_mechanism_workspace"]
+__all__ = [
+    "BORDER_CAUSES",
+    "border_segments",
+    "draw_mechanism",
+    "plot_mechanism_singularities",
+    "plot_mechanism_workspace",
+]
 
 _INSIDE, _TORQUE = "tab:blue", "#f9c58d"
 #: cause of a border (what lies beyond the reachable region) -> (label, colour)
@@ -199,6 +208,18 @@ def plot_mechanism_workspace(
         cs = ax.contour(ws.x, ws.z, tau, levels=6, colors="0.55", linewidths=0.6, zorder=3)
         ax.clabel(cs, fontsize=6, fmt="%.2g N m")
         handles.append(Line2D([], [], color="0.55", lw=0.6, label="max |τ| contours [N m]"))
+    handles += _draw_borders(ax, ws)
+    if mechanism is not None:
+        handles += _draw_home(ax, mechanism, q, mechanism_label)
+    ax.set_title(_title(ws, name, mechanism), fontsize=10)
+    _axes(ax)
+    fig.legend(handles=handles, loc="outside right upper", fontsize=7, frameon=False)
+    return save_figure(fig, path)
+
+
+def _draw_borders(ax, ws: MechanismWorkspace) -> list:
+    """The borders by cause and the singular cells by type; their legend handles."""
+    handles: list = []
     for cause, segs in border_segments(ws).items():
         if not segs:
             continue
@@ -217,22 +238,70 @@ def plot_mechanism_workspace(
             ax.plot(ws.x[jj], ws.z[ii], "x", color=colour, ms=5, mew=1.5, zorder=5)
             handles.append(Line2D([], [], ls="", marker="x", color=colour, mew=1.5,
                                   label=f"singular cell: {BORDER_CAUSES[key][0]}"))  # fmt: skip
-    if mechanism is not None:
-        if q is None:
-            assert mechanism.home_equilibrium is not None, "a loaded mechanism has its home"
-            q = mechanism.home_equilibrium.q
-        draw_mechanism(ax, mechanism, q)
-        handles += [
-            Line2D([], [], color="0.15", lw=1.6, marker="o", mfc="white", ms=4.5,
-                   label=f"{mechanism_label} (joints ○)"),
-            Line2D([], [], ls="", marker="^", color="0.45", ms=8, label="base joints"),
-            Line2D([], [], ls="", marker="o", color="tab:red", ms=6, label="output point"),
-        ]  # fmt: skip
-    ax.set_title(_title(ws, name, mechanism), fontsize=10)
+    return handles
+
+
+def _draw_home(ax, mechanism: MechanismModel, q, label: str) -> list:
+    """The mechanism at ``q`` (default its home equilibrium); its legend handles."""
+    if q is None:
+        assert mechanism.home_equilibrium is not None, "a loaded mechanism has its home"
+        q = mechanism.home_equilibrium.q
+    draw_mechanism(ax, mechanism, q)
+    return [
+        Line2D([], [], color="0.15", lw=1.6, marker="o", mfc="white", ms=4.5,
+               label=f"{label} (joints ○)"),
+        Line2D([], [], ls="", marker="^", color="0.45", ms=8, label="base joints"),
+        Line2D([], [], ls="", marker="o", color="tab:red", ms=6, label="output point"),
+    ]  # fmt: skip
+
+
+def _axes(ax) -> None:
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
     ax.set_aspect("equal")
     ax.autoscale_view()
     ax.grid(True, lw=0.3, alpha=0.5)
-    fig.legend(handles=handles, loc="outside right upper", fontsize=7, frameon=False)
+
+
+def plot_mechanism_singularities(
+    ws: MechanismWorkspace,
+    name: str,
+    path: str | Path | None = None,
+    mechanism: MechanismModel | None = None,
+    q: np.ndarray | None = None,
+    mechanism_label: str = "mechanism at home",
+) -> Figure:
+    """How far each cell of the map is from a singularity: the inverse condition numbers
+    of ``G_AD`` (type 1, serial: a motor loses control of the output) and ``G_PD``
+    (type 2, parallel: the output loses stiffness) on a log scale (1: far, 0:
+    singular), with the borders by cause, the singular cells by type and the
+    mechanism, as :func:`plot_mechanism_workspace`. Saved to ``path`` if given.
+
+    Raises
+    ------
+    ValueError
+        A map without inverse condition numbers (built by hand).
+    """
+    if ws.icn_type1 is None or ws.icn_type2 is None:
+        raise InputError("this workspace map has no inverse condition numbers (icn_type1/2)")
+    fig, axes = plt.subplots(1, 2, figsize=(11.5, 5.0), layout="constrained", sharey=True)
+    r = ws.resolution / 2
+    extent = (ws.x[0] - r, ws.x[-1] + r, ws.z[0] - r, ws.z[-1] + r)
+    handles: list = []
+    for ax, icn, what in ((axes[0], ws.icn_type1, "type 1 (serial): icn(G_AD)"),
+                          (axes[1], ws.icn_type2, "type 2 (parallel): icn(G_PD)")):  # fmt: skip
+        shown = np.where(icn > 0, icn, np.nan)
+        lo, hi = (np.nanmin(shown), np.nanmax(shown)) if np.isfinite(shown).any() else (1e-3, 1)
+        norm = LogNorm(vmin=max(lo, 1e-6), vmax=max(hi, 1.001 * max(lo, 1e-6)))
+        image = ax.imshow(shown, origin="lower", extent=extent, cmap="viridis", norm=norm,
+                          interpolation="nearest")  # fmt: skip
+        handles = _draw_borders(ax, ws)
+        if mechanism is not None:
+            handles += _draw_home(ax, mechanism, q, mechanism_label)
+        ax.set_title(what, fontsize=9)
+        _axes(ax)
+        fig.colorbar(image, ax=ax, shrink=0.8, label="inverse condition number (log)")
+    title = _title(ws, name, mechanism).replace("workspace of", "singularities of", 1)
+    fig.suptitle(title, fontsize=10)
+    fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=7, frameon=False)
     return save_figure(fig, path)
