@@ -230,3 +230,30 @@ def test_mechanism_scene_screenshot_shows_the_3rrr(tmp_path):
     r, g, b = im[..., 0], im[..., 1], im[..., 2]
     assert not ((r > 0.9) & (g > 0.55) & (g < 0.7) & (b > 0.22) & (b < 0.36))[GUI_BAR:].any()
     assert ((r > 0.75) & (g > 0.55) & (g < 0.72) & (b < 0.16))[GUI_BAR:].sum() < 20
+
+
+def test_mechanism_clip_stretches_the_linear_spring_in_the_browser(tmp_path):
+    """R-Min as a mechanism, a clip from P = (0, -0.40) to (0, -0.60) m: shown at both
+    ends of its animation, the teal zigzag of the preload spring is as tall as the
+    spring's length l = L - rho of its energy (the clip keys the node's scale)."""
+    from rmin_pin.mechanism.gsm import inverse_gsm
+    from rmin_pin.mechanism.loading import load_mechanism
+    from rmin_pin.viz.mechanism_viewer import MechanismViewer
+
+    mm = load_mechanism("rmin")
+    viewer = MechanismViewer(mm, server=False)
+    qs = [inverse_gsm(mm, p, guess=mm.home_equilibrium).q for p in ([0.0, -0.40], [0.0, -0.60])]
+    viewer.animate_frames(np.array(qs), fps=1.0, play=False)
+    html = viewer.save_html(tmp_path / "clip.html")
+    (spring,) = mm.mechanism.linear_springs
+    rho = mm.joint_names.index("rho")
+    px_per_m = H / viewer.view_height
+    for k, q in enumerate(qs):
+        png = screenshot(html, tmp_path / f"clip{k}.png", size=(W, H), animation_time=float(k))
+        im = mpimg.imread(png)[..., :3]
+        r, g, b = im[..., 0], im[..., 1], im[..., 2]
+        teal = (g > 0.5) & (b > 0.5) & (r < 0.25)
+        teal[:GUI_BAR] = False
+        ys, _ = np.nonzero(teal)
+        length = spring.length_at_zero - q[rho]  # the spring's l(q), vertical here
+        assert (ys.max() - ys.min()) / px_per_m == pytest.approx(length, abs=0.01)
