@@ -307,3 +307,39 @@ def test_cli_view_of_mechanisms_and_their_replays(tmp_path, capsys):
     assert cli_main(["view", "--replay", str(sim / "trajectory.npz"), "--robot", "rmin_torsion",
                      "--html", str(out)]) == 2  # fmt: skip
     assert "3rrr" in capsys.readouterr().err
+
+
+def test_a_real_mechanism_impact_replays_with_the_ifmd(tmp_path):
+    """What a mechanism impact writes (rmin_torsion at Sp, head, 1 m/s) replays: the
+    mechanism rebuilt from the file has the same hash, the frames that fall on samples
+    are the saved configurations, the IFMD is drawn and moves by xi(t) along its axis."""
+    from rmin_pin.impact.scenario.mechanism_run import (
+        MechanismImpactScenario,
+        save_mechanism_impact,
+        simulate_mechanism_impact,
+    )
+    from rmin_pin.mechanism.builtins import rmin_torsion
+
+    res = simulate_mechanism_impact(MechanismImpactScenario(mechanism=rmin_torsion(), config="Sp"))
+    save_mechanism_impact(res, tmp_path / "impact")
+    replay = load_replay(tmp_path / "impact.npz")
+    assert replay.kind == "impact" and replay.design_hash == rmin_torsion().mechanism_hash
+    mm = load_mechanism(replay.mechanism)
+    viewer = MechanismViewer(mm, server=False)
+    frames = show_replay(viewer, replay)
+    saved = np.load(tmp_path / "impact.npz")
+    t, q = saved["t"], saved["q"]
+    hits = [(k, int(np.argmin(abs(t - tf)))) for k, tf in enumerate(frames.t)]
+    hits = [(k, i) for k, i in hits if abs(t[i] - frames.t[k]) < 1e-12]
+    assert hits  # frames on samples: the saved configurations themselves
+    for k, i in hits:
+        np.testing.assert_allclose(frames.q[k], q[i], atol=1e-12)
+    cmds = page_commands(viewer.static_html())
+    (anim,) = [c for c in cmds if c["type"] == "set_animation"]
+    clips = {a["path"]: a["clip"] for a in anim["animations"]}
+    keys = {tr["name"]: tr["keys"] for tr in clips["/meshcat/rmin_torsion/overlays/ifmd"]["tracks"]}
+    axis = replay.impact.axis
+    for k in (0, int(np.argmax(frames.xi))):
+        shift = np.array(keys[".position"][k]["value"])[[0, 2]]
+        np.testing.assert_allclose(shift, frames.xi[k] * axis, atol=1e-12)
+    assert frames.xi.max() > 0
