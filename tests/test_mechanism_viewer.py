@@ -29,11 +29,11 @@ from rmin_pin.mechanism.simulate import simulate_mechanism
 from rmin_pin.viz.mechanism_viewer import MechanismViewer
 from rmin_pin.viz.replay import ReplayFileError, load_replay, replay_frames, show_replay
 
-from .test_viz import by_path, matrix, page_commands, xz
+from .test_viz import buffer, by_path, matrix, page_commands, xz
 
 #: a configuration away from home for each mechanism (its output)
 TARGETS = {"3rrr": [0.02, -0.015, 0.1], "rmin_torsion": [0.05, -0.45], "rmin": [0.05, -0.45]}
-GROUPS = ("links", "platform", "joints", "springs", "motors", "output")
+GROUPS = ("links", "platform", "joints", "springs", "stops", "motors", "output")
 
 
 @pytest.fixture(scope="module", params=sorted(TARGETS))
@@ -83,6 +83,8 @@ def expected_nodes(mech) -> set[str]:
     out |= {f"springs/{s.joint}" for s in mech.torsion_springs}
     out |= {f"springs/{s.name}" for s in mech.linear_springs}
     out |= {f"motors/{a}" for a in mech.actuated}
+    revolute = {j.name for j in moving if j.type in ("revolute", "continuous")}
+    out |= {f"stops/{s.joint}" for s in mech.stops if s.joint in revolute}
     return out
 
 
@@ -343,3 +345,39 @@ def test_a_real_mechanism_impact_replays_with_the_ifmd(tmp_path):
         shift = np.array(keys[".position"][k]["value"])[[0, 2]]
         np.testing.assert_allclose(shift, frames.xi[k] * axis, atol=1e-12)
     assert frames.xi.max() > 0
+
+
+def test_a_stop_is_drawn_as_the_sector_its_child_may_sweep():
+    """rmin_torsion with a stop on q13: the node counted from the description, and its
+    two edges along link 13's axis when q13 sits on either stop (a fresh Pinocchio
+    model turned there)."""
+    import dataclasses
+
+    from rmin_pin.mechanism.builtins import rmin_torsion
+    from rmin_pin.mechanism.description import JointStop
+
+    mech = dataclasses.replace(rmin_torsion(), stops=(JointStop("q13", -0.6, 0.8),))
+    mm = load_mechanism(mech)
+    viewer = MechanismViewer(mm, server=False)
+    viewer.display_equilibrium(mm.home_equilibrium)
+    cmds = page_commands(viewer.static_html())
+    objects, transforms = by_path(cmds, "set_object"), by_path(cmds, "set_transform")
+    root = f"/meshcat/{mech.name}"
+    assert {p for p in objects if p.startswith(f"{root}/stops/")} == {
+        f"{root}/stops/q13/{c}" for c in ("sector", "lower", "upper")
+    }
+    assert "stops/q13" in expected_nodes(mech)
+    model = pin.buildModelFromXML(mech.urdf)
+    data = model.createData()
+    j = model.getJointId("q13")
+    for edge, angle in (("lower", -0.6), ("upper", 0.8)):
+        path = f"{root}/stops/q13/{edge}"
+        verts = buffer(objects[path]["object"]["geometries"][0]["data"]["attributes"]["position"])
+        mid = world(transforms, path) @ np.append(verts.mean(axis=0), 1.0)
+        q = mm.home_equilibrium.q.copy()
+        q[model.joints[j].idx_v] = angle
+        pin.forwardKinematics(model, data, q)
+        M = data.oMi[j]
+        along = M.rotation[[0, 2], 0]  # link 13's x axis, on the stop
+        np.testing.assert_allclose(xz(mid) - M.translation[[0, 2]], 0.5 * 0.045 * along,
+                                   atol=1e-6)  # fmt: skip

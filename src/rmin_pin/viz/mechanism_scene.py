@@ -21,6 +21,9 @@ meshcat objects, one node per thing a designer looks for, by path under the scen
 ``springs/<joint>`` and ``springs/<name>``
     a torsion spring as a teal spiral on its joint, a linear spring as a teal zigzag
     between its two ends (stretched with them: the node is scaled along its x axis);
+``stops/<joint>``
+    a revolute joint's stops: a grey sector of the angles the child's x axis may take,
+    fixed to the parent body;
 ``motors/<joint>``
     each motor a slate housing about the joint axis, behind the plane, fixed to the
     joint's parent (the base for a base motor);
@@ -44,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from rmin_pin.mechanism.model import MechanismModel, PointRef
+from rmin_pin.mechanism.model import JOINT_KINDS, MechanismModel, PointRef
 from rmin_pin.viz.fixtures import BASE_COLOR, MOTOR_COLOR, label_part, label_pose
 from rmin_pin.viz.mechanism_geometry import (
     SAME,
@@ -84,6 +87,9 @@ PLATE_DEPTH = 0.006  # [m] y of the plates, just behind the links' axes
 MOTOR_RADIUS = 0.032  # [m]
 MOTOR_LENGTH = 0.05  # [m] along y, behind the plane
 MOTOR_DEPTH = 0.02  # [m] y of the motor's front face
+STOP_COLOR = 0x7F7F7F  #: the allowed sector of a joint with stops (grey)
+STOP_RADIUS = 0.045  # [m]
+STOP_DEPTH = -0.019  # [m] y of the sector, just in front of the joint discs
 
 
 @dataclass(frozen=True)
@@ -192,6 +198,7 @@ class MechanismScene:
         self._links()
         self._joints()
         self._springs()
+        self._stops()
         self._motors()
         self._output()
         self._base()
@@ -298,6 +305,36 @@ class MechanismScene:
         return {path: _band(_zigzag(), 0.004, SPRING_DEPTH, SPRING_COLOR, "zigzag")
                 for path in self.springs}  # fmt: skip
 
+    def _stops(self) -> None:
+        """Each stop of a revolute joint: the allowed sector ``[lower, upper]`` of the
+        child's x axis, a grey fan with its two edges, fixed to the parent body at the
+        joint (the child's x axis turns in it as the joint moves)."""
+        mc = meshcat_module()
+        model, mm = self.model, self.mm
+        for stop in mm.mechanism.stops:
+            j = model.getJointId(stop.joint)
+            v = model.joints[j].idx_v
+            if not mm.revolute[v]:
+                continue  # a prismatic stop has no sector to draw
+            axis = _revolute_axis(model.joints[j])
+            angles = np.linspace(stop.lower, stop.upper, 33)
+            rays = np.array([pin.exp3(axis * a) @ [1.0, 0.0, 0.0] for a in angles])
+            rim = STOP_RADIUS * rays[:, [0, 2]]
+            fan = np.vstack([[0.0, 0.0], rim])
+            verts = np.array([(p[0], STOP_DEPTH, p[1]) for p in fan])
+            faces = np.array([(0, k, k + 1) for k in range(1, len(fan) - 1)])
+            material = mc.geometry.MeshBasicMaterial(
+                color=hex_color(STOP_COLOR), opacity=0.35, transparent=True, side=2
+            )
+            parts = [OverlayPart("sector", mc.geometry.TriangularMeshGeometry(verts, faces),
+                                 material)]  # fmt: skip
+            for name, end in (("lower", rim[0]), ("upper", rim[-1])):
+                parts.append(_band(np.array([[0.0, 0.0], end]), 0.003, STOP_DEPTH - 0.001,
+                                   STOP_COLOR, name))  # fmt: skip
+            at = model.jointPlacements[j].homogeneous
+            node = SceneNode(f"stops/{stop.joint}", "stop", int(model.parents[j]), at, tuple(parts))
+            self.nodes.append(node)
+
     def _motors(self) -> None:
         mc = meshcat_module()
         mm = self.mm
@@ -398,6 +435,12 @@ class MechanismScene:
         for ends in self.springs.values():
             pts += list(self._spring_ends(ends, q))
         return np.array(pts)
+
+
+def _revolute_axis(joint) -> np.ndarray:
+    """Local axis (3,) of a revolute joint model."""
+    local = JOINT_KINDS[joint.shortname()][1]
+    return np.array(local if local is not None else joint.extract().axis, dtype=float)
 
 
 def _along(d) -> np.ndarray:

@@ -30,7 +30,8 @@ __all__ = ["SCENE_GROUPS", "MechanismViewer"]
 
 #: groups of nodes under the scene root (:meth:`MechanismViewer.set_visible`)
 SCENE_GROUPS = (
-    "links", "platform", "output", "joints", "springs", "motors", "base", "labels", "fixtures",
+    "links", "platform", "output", "joints", "springs", "stops", "motors", "base", "labels",
+    "fixtures",
 )  # fmt: skip
 
 
