@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rmin_pin.errors import InputError
+from rmin_pin.errors import InputError, RMinError
 from rmin_pin.mechanism.builtins import MECHANISM_NAMES
 from rmin_pin.mechanism.model import MechanismModel
 
@@ -35,8 +35,9 @@ __all__ = [
 
 #: The sub-commands that take ``--robot 3rrr`` / ``--mechanism FOLDER``.
 MECHANISM_COMMANDS = (
-    "export", "gsm", "impact", "safety-map", "simulate", "stiffness", "urdf", "workspace",
-)
+    "export", "gsm", "impact", "safety-map", "simulate", "stiffness", "urdf", "view",
+    "workspace",
+)  # fmt: skip
 #: Why each other sub-command does not (said in one line, before argparse's choices).
 _WHY_NOT = {
     "design": "a design file holds the R-Min family's parameters (a mechanism is its URDF + YAML)",
@@ -47,7 +48,6 @@ _WHY_NOT = {
     "stop-study": "the stop study is R-Min's stop between links i2 and i3 (Sec. 5.3)",
     "track": "tracking (Sec. 4.3) runs the family's reference move and plant; on a "
     "mechanism use rmin_pin.mechanism.simulate",
-    "view": "the meshcat viewer shows the family's robots",
 }
 
 
@@ -173,10 +173,8 @@ def run_mechanism_simulate(mm: MechanismModel, args: argparse.Namespace) -> int:
     from rmin_pin.mechanism.gsm import forward_gsm
     from rmin_pin.mechanism.simulate import simulate_mechanism
 
-    if args.method not in ("auto", "rk4") or args.viscous or args.coulomb or args.save_trajectory:
-        raise InputError(
-            "a mechanism simulates with --method rk4 (auto), no friction, no saved trajectory"
-        )
+    if args.method not in ("auto", "rk4") or args.viscous or args.coulomb:
+        raise InputError("a mechanism simulates with --method rk4 (auto), no friction")
     assert mm.home_equilibrium is not None
     eq = mm.home_equilibrium
     if args.equilibrium is not None:
@@ -207,6 +205,9 @@ def run_mechanism_simulate(mm: MechanismModel, args: argparse.Namespace) -> int:
         "energy_final_j": float(tr.energy[-1]),
         "max_energy_balance_error_j": float(np.max(np.abs(budget - budget[0]))),
     }
+    if args.save_trajectory:  # the mechanism inside: rmin-pin view --replay plays it
+        tr.save(Path(args.out) / "trajectory", mm, {"torque_nm": tau.tolist()})
+        summary["trajectory"] = "trajectory.npz"
     return write_printed_json(Path(args.out) / "summary.json", summary)
 
 
@@ -216,7 +217,10 @@ def run_mechanism_workspace(mm: MechanismModel, args: argparse.Namespace) -> int
 
     from rmin_pin.files import atomic_write_text
     from rmin_pin.mechanism.workspace import CellStatus, mechanism_workspace
-    from rmin_pin.viz.plots_mechanism import plot_mechanism_workspace
+    from rmin_pin.viz.plots_mechanism import (
+        plot_mechanism_singularities,
+        plot_mechanism_workspace,
+    )
 
     if not (math.isfinite(args.resolution) and args.resolution > 0):
         raise InputError(f"--resolution must be a positive length [m], got {args.resolution}")
@@ -236,6 +240,8 @@ def run_mechanism_workspace(mm: MechanismModel, args: argparse.Namespace) -> int
         status=ws.status,
         max_torque=ws.max_torque,
         singularity=ws.singularity,
+        icn_type1=np.asarray(ws.icn_type1, float),
+        icn_type2=np.asarray(ws.icn_type2, float),
     )
     summary = {
         "mechanism": name,
@@ -249,6 +255,19 @@ def run_mechanism_workspace(mm: MechanismModel, args: argparse.Namespace) -> int
         "cells": {s.name.lower(): int(np.count_nonzero(ws.status == s)) for s in CellStatus},
     }
     atomic_write_text(out / f"workspace_{name}.json", json.dumps(summary, indent=2) + "\n")
-    plt.close(plot_mechanism_workspace(ws, name, out / f"workspace_{name}.png"))
+    q, label = mm.home_equilibrium.q, "mechanism at home"
+    if mm.mechanism.output.kind == "pose" and phi != mm.home_equilibrium.output[2]:
+        from rmin_pin.mechanism.gsm import inverse_gsm
+
+        home = mm.home_equilibrium.output
+        try:  # the mechanism at home turned to the slice's orientation, if it has one there
+            q = inverse_gsm(mm, [home[0], home[1], phi], guess=mm.home_equilibrium).q
+            label = f"mechanism at home, φ = {math.degrees(phi):.4g}°"
+        except RMinError:
+            label = "mechanism at home (φ of home)"
+    png = out / f"workspace_{name}.png"
+    plt.close(plot_mechanism_workspace(ws, name, png, mm, q, label))
+    png = out / f"singularities_{name}.png"
+    plt.close(plot_mechanism_singularities(ws, name, png, mm, q, label))
     print(json.dumps(summary, indent=2))
     return 0
