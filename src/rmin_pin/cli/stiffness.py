@@ -38,8 +38,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--config",
         default=None,
-        help=f"impact configuration: a Table 4 row ({', '.join(IMPACT_CONFIGURATIONS)}; "
-        "default Co) or, for a mechanism, one of its configurations (default: its home pose)",
+        help=f"impact configuration: a Table 4 row ({', '.join(IMPACT_CONFIGURATIONS)}) or one "
+        "of a mechanism's own; default Co for R-Min and the five-bar, the home pose for a mechanism",
     )
     p.add_argument(
         "--p",
