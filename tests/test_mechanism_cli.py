@@ -58,7 +58,8 @@ def test_workspace_of_a_mechanism_writes_map_summary_and_figure(tmp_path, capsys
         (["gsm", "--robot", "rmin", "--p", "0", "-0.4", "0"], "--p takes 2 values"),
         (["gsm", "--robot", "3rrr", "--p", "0", "0", "0", "--payload", "1"], "--payload"),
         (["gsm", "--mechanism", "/no/such/folder", "--p", "0", "0"], "cannot read"),
-        (["gsm", "--robot", "3rrr", "--set", "spring.stiffness=1", "--p", "0", "0", "0"], "--set"),
+        (["gsm", "--robot", "3rrr", "--set", "spring.stiffness=1", "--p", "0", "0", "0"],
+         "spring.stiffness: not a key of 3rrr"),
     ],
 )
 def test_mechanism_input_errors_are_one_line(capsys, argv, message):

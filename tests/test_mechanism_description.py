@@ -149,7 +149,7 @@ def test_equilibria_of_another_mechanism_are_refused():
 
 
 def test_load_refuses_family_overrides_for_a_mechanism():
-    with pytest.raises(ValueError, match="overrides"):
+    with pytest.raises(ValueError, match=r"spring\.stiffness: not a key of 3rrr"):
         rmin_pin.load("3rrr", **{"spring.stiffness": 1.0})
     with pytest.raises(ValueError, match="payload"):
         rmin_pin.inverse_geometrico_static(rmin_pin.load("3rrr"), [0, 0, 0], payload=1.0)

@@ -24,6 +24,7 @@ __all__ = [
     "mechanism_refusal",
     "add_mechanism_arguments",
     "mechanism_from_args",
+    "mechanism_keys_from_args",
     "refuse_mechanism",
     "run_mechanism_export",
     "run_mechanism_gsm",
@@ -91,11 +92,20 @@ def mechanism_from_args(args: argparse.Namespace) -> MechanismModel | None:
         source = args.robot
     if source is None:
         return None
-    if getattr(args, "design", None) or getattr(args, "overrides", None):
-        raise InputError("--design and --set apply to the R-Min family, not to a mechanism")
+    if getattr(args, "design", None):
+        raise InputError("--design applies to the R-Min family, not to a mechanism")
     from rmin_pin.mechanism.loading import load_mechanism
 
-    return load_mechanism(source)
+    return load_mechanism(source, mechanism_keys_from_args(args))
+
+
+def mechanism_keys_from_args(args: argparse.Namespace) -> dict[str, object]:
+    """The ``--set KEY=VALUE`` keys of a built-in mechanism generator (numbers; the
+    generator checks the keys and values)."""
+    from rmin_pin.robots.keys import parse_override
+
+    texts = getattr(args, "overrides", None) or []
+    return dict(parse_override(text) for text in texts)
 
 
 def refuse_mechanism(args: argparse.Namespace, what: str) -> None:
@@ -110,9 +120,10 @@ def write_mechanism_files(args: argparse.Namespace) -> list[Path]:
     from rmin_pin.mechanism.builtins import builtin_mechanism
     from rmin_pin.mechanism.files import write_mechanism
 
-    if args.overrides or args.stem:
-        raise InputError("--set and --stem apply to the R-Min family, not to a mechanism")
-    return list(write_mechanism(builtin_mechanism(args.robot), args.out))
+    if args.stem:
+        raise InputError("--stem applies to the R-Min family, not to a mechanism")
+    return list(write_mechanism(builtin_mechanism(args.robot, mechanism_keys_from_args(args)),
+                                args.out))
 
 
 def run_mechanism_export(mm: MechanismModel, args: argparse.Namespace) -> int:

@@ -47,7 +47,9 @@ def load(design="rmin", **overrides: object) -> Robot | MechanismModel:
         YAML, :mod:`rmin_pin.mechanism.files`) or a description. A mechanism is
         returned as a checked :class:`~rmin_pin.mechanism.model.MechanismModel`.
     **overrides
-        Dotted design keys (R-Min family only).
+        Dotted design keys of the R-Min family, or the keys of a built-in mechanism
+        generator (``load("rmin_torsion", **{"torsion.stiffness": 5.0})``,
+        :func:`rmin_pin.mechanism.builtins.mechanism_keys`).
 
     Raises
     ------
@@ -55,19 +57,17 @@ def load(design="rmin", **overrides: object) -> Robot | MechanismModel:
         An unknown name, unreadable files, or a mechanism that contradicts its URDF,
         cannot close or has no equilibrium in its working mode at its home pose.
     ParameterError
-        An unknown key or a value that is not physical.
+        An unknown key or a value that is not physical (a family design).
+    InputError
+        An unknown key or a value that is not physical (a mechanism generator), keys
+        for a mechanism read from files.
     """
     if isinstance(design, MechanismModel):
         return design
     if is_mechanism_source(design):
-        if overrides:
-            raise InputError(
-                f"design overrides {sorted(overrides)} apply to the R-Min "
-                "family's designs, not to a mechanism"
-            )
         from rmin_pin.mechanism.loading import load_mechanism
 
-        return load_mechanism(design)
+        return load_mechanism(design, overrides)  # keys of a built-in generator only
     return load_robot(design, **overrides)
 
 

@@ -18,9 +18,10 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
 
-from rmin_pin.errors import ModelError
+from rmin_pin.errors import InputError, ModelError, ParameterError
 from rmin_pin.mechanism.description import (
     Closure,
     Home,
@@ -32,7 +33,9 @@ from rmin_pin.mechanism.description import (
     TorsionSpring,
     WorkingMode,
 )
+from rmin_pin.mechanism.generator_keys import GeneratorKey, key_table, resolve_keys
 from rmin_pin.mechanism.urdf_writer import TreeJoint, TreeLink, tree_urdf
+from rmin_pin.robots.keys import design_keys, with_overrides
 from rmin_pin.robots.parameters import RobotParameters
 from rmin_pin.robots.registry import ROBOT_NAMES, robot_parameters
 from rmin_pin.robots.urdf import urdf_string
@@ -40,7 +43,10 @@ from rmin_pin.robots.urdf import urdf_string
 __all__ = [
     "MECHANISM_NAMES",
     "THREE_RRR_ALPHA",
+    "THREE_RRR_KEYS",
+    "TORSION_KEYS",
     "builtin_mechanism",
+    "mechanism_keys",
     "is_mechanism_source",
     "from_design",
     "rmin_torsion",
@@ -53,6 +59,28 @@ MECHANISM_NAMES = ("3rrr", "rmin_torsion")
 #: Directions of the 3-RRR's base joints [rad].
 THREE_RRR_ALPHA = (-math.pi / 2, math.pi / 6, 5 * math.pi / 6)
 _WORLD = "universe"
+
+#: Keys of :func:`three_rrr` (issue 22 item 4's numbers as defaults).
+THREE_RRR_KEYS = (
+    GeneratorKey("base.radius", 0.30, "m", "positive", "radius of the base joints A_i"),
+    GeneratorKey("platform.radius", 0.06, "m", "positive", "radius of the platform joints B_i"),
+    GeneratorKey("proximal.length", 0.20, "m", "positive", "proximal links"),
+    GeneratorKey("proximal.mass", 0.8, "kg", "positive", "proximal links"),
+    GeneratorKey("distal.length", 0.20, "m", "positive", "distal links"),
+    GeneratorKey("distal.mass", 0.4, "kg", "positive", "distal links"),
+    GeneratorKey("platform.mass", 0.6, "kg", "positive", "platform"),
+    GeneratorKey("platform.inertia", 0.0015, "kg m^2", "positive", "platform about its centre"),
+    GeneratorKey("motor.torque_limit", 3.0, "N m", "positive", "largest motor torque"),
+)
+#: Keys of :func:`rmin_torsion` besides the family's (:data:`TORSION_FAMILY_KEYS`).
+TORSION_KEYS = (
+    GeneratorKey("torsion.stiffness", 2.0, "N m/rad", "nonnegative", "springs on q13, q23"),
+    GeneratorKey("torsion.rest_angle", 0.0, "rad", "angle", "q13, q23 where the springs are free"),
+)
+#: The R-Min family's keys (:mod:`rmin_pin.robots.keys`) :func:`rmin_torsion` takes:
+#: its legs, base and motors (names, or ``prefix.`` for every key under it).
+TORSION_FAMILY_KEYS = ("proximal.", "distal_1.", "distal_2.", "leg1.", "leg2.",
+                       "working_mode.", "base_half_width", "motor_torque_limit", "distal.split")
 
 
 def two_link_guess(base, target, l1: float, l2: float, ccw: bool) -> tuple[float, float]:
@@ -75,14 +103,20 @@ def two_link_guess(base, target, l1: float, l2: float, ccw: bool) -> tuple[float
     return q1, math.atan2(target[1] - ez, target[0] - ex) - q1
 
 
-def three_rrr() -> Mechanism:
-    """The planar 3-RRR of issue 22 item 4 (vertical plane, pose output)."""
-    l1, m1, l2, m2 = 0.20, 0.8, 0.20, 0.4
-    ra, rb = 0.30, 0.06
+def three_rrr(**keys: float) -> Mechanism:
+    """The planar 3-RRR of issue 22 item 4 (vertical plane, pose output); ``keys`` of
+    :data:`THREE_RRR_KEYS` (default: the issue's numbers)."""
+    k, _ = resolve_keys("3rrr", THREE_RRR_KEYS, keys)
+    l1, m1, l2, m2 = k["proximal.length"], k["proximal.mass"], k["distal.length"], k["distal.mass"]
+    ra, rb, torque = k["base.radius"], k["platform.radius"], k["motor.torque_limit"]
+    if not abs(l1 - l2) < ra - rb < l1 + l2:
+        raise InputError(f"base.radius - platform.radius = {ra - rb:g} m: the legs "
+                         f"(proximal.length {l1:g} m, distal.length {l2:g} m) cannot reach "
+                         "the platform at home with a bent elbow")  # fmt: skip
     links = [
         TreeLink("slider_x"),
         TreeLink("slider_z"),
-        TreeLink("platform", mass=0.6, inertia=0.0015, length=0.0),
+        TreeLink("platform", mass=k["platform.mass"], inertia=k["platform.inertia"], length=0.0),
     ]
     joints = [
         TreeJoint("x", "prismatic_x", "base", "slider_x", lower=-1.0, upper=1.0),
@@ -100,7 +134,7 @@ def three_rrr() -> Mechanism:
             TreeLink(f"B_{i}"),
         ]
         joints += [
-            TreeJoint(f"theta{i}", "revolute", "base", f"proximal_{i}", A, effort=3.0),
+            TreeJoint(f"theta{i}", "revolute", "base", f"proximal_{i}", A, effort=torque),
             TreeJoint(f"psi{i}", "revolute", f"proximal_{i}", f"distal_{i}", (l1, 0.0)),
             TreeJoint(f"tip_{i}_joint", "fixed", f"distal_{i}", f"tip_{i}", (l2, 0.0)),
             TreeJoint(f"B_{i}_joint", "fixed", "platform", f"B_{i}", b),
@@ -124,7 +158,7 @@ def three_rrr() -> Mechanism:
         home=Home((0.0, 0.0, 0.0), (("x", 0.0), ("z", 0.0), ("phi", 0.0), *home_q)),
         points=tuple(points),
         working_mode=WorkingMode(orientations=tuple(modes)),
-        motor_torque_limit=3.0,
+        motor_torque_limit=torque,
     )
 
 
@@ -217,9 +251,16 @@ def from_design(params: RobotParameters) -> Mechanism:
     )
 
 
-def rmin_torsion() -> Mechanism:
-    """R-Min's legs, base and motors with torsion springs on q13, q23 (issue 22 item 4)."""
-    params = robot_parameters("rmin")
+def rmin_torsion(**keys: object) -> Mechanism:
+    """R-Min's legs, base and motors with torsion springs on q13, q23 (issue 22 item 4);
+    ``keys`` of :data:`TORSION_KEYS` and the family's :data:`TORSION_FAMILY_KEYS`."""
+    k, family = resolve_keys("rmin_torsion", TORSION_KEYS, keys, TORSION_FAMILY_KEYS)
+    try:
+        params = with_overrides(robot_parameters("rmin"), family)
+    except ParameterError as exc:
+        raise InputError(str(exc)) from exc
+    springs = tuple(TorsionSpring(f"q{i}3", k["torsion.stiffness"], k["torsion.rest_angle"])
+                    for i in (1, 2))  # fmt: skip
     b = params.base_half_width
     links: list[TreeLink] = []
     joints: list[TreeJoint] = []
@@ -256,21 +297,39 @@ def rmin_torsion() -> Mechanism:
         actuated=("q11", "q21"),
         output=Output("point", "leg1_tip"),
         home=Home((0.0, -0.48), _family_home(params)),
-        torsion_springs=(TorsionSpring("q13", 2.0, 0.0), TorsionSpring("q23", 2.0, 0.0)),
+        torsion_springs=springs,
         points=points,
         working_mode=WorkingMode(_wm_ranges(params, True), orient.orientations),
-        motor_torque_limit=23.9,
+        motor_torque_limit=params.motor_torque_limit,
     )
 
 
-def builtin_mechanism(name: str) -> Mechanism:
-    """A built-in mechanism by name: ``3rrr``, ``rmin_torsion`` or a family robot."""
+def mechanism_keys(name: str) -> dict[str, object]:
+    """Every key of the built-in mechanism ``name`` and its default (SI units)."""
     if name == "3rrr":
-        return three_rrr()
+        return dict(key_table(THREE_RRR_KEYS))
     if name == "rmin_torsion":
-        return rmin_torsion()
+        family = {k: v for k, v in design_keys(robot_parameters("rmin")).items()
+                  if k in TORSION_FAMILY_KEYS or k.startswith(TORSION_FAMILY_KEYS)}
+        return {**key_table(TORSION_KEYS), **family}
     if name in ROBOT_NAMES:
-        return from_design(robot_parameters(name))
+        return dict(design_keys(robot_parameters(name)))
+    raise ModelError(f"unknown mechanism {name!r}; built-in: {', '.join(MECHANISM_NAMES)}")
+
+
+def builtin_mechanism(name: str, keys: Mapping[str, object] | None = None) -> Mechanism:
+    """A built-in mechanism by name: ``3rrr``, ``rmin_torsion`` or a family robot, with
+    its ``keys`` set (:func:`mechanism_keys`)."""
+    keys = dict(keys or {})
+    if name == "3rrr":
+        return three_rrr(**keys)  # type: ignore[arg-type]  # checked by three_rrr
+    if name == "rmin_torsion":
+        return rmin_torsion(**keys)
+    if name in ROBOT_NAMES:
+        try:
+            return from_design(with_overrides(robot_parameters(name), keys))
+        except ParameterError as exc:
+            raise InputError(str(exc)) from exc
     raise ModelError(
         f"unknown mechanism {name!r}; built-in: {', '.join(MECHANISM_NAMES + ROBOT_NAMES)}"
     )

@@ -9,8 +9,10 @@ known to work.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
+from rmin_pin.errors import InputError
 from rmin_pin.mechanism.builtins import builtin_mechanism, from_design, is_mechanism_source
 from rmin_pin.mechanism.description import Mechanism
 from rmin_pin.mechanism.epr_defaults import bare_epr_mechanism
@@ -24,7 +26,9 @@ __all__ = ["MechanismSource", "is_mechanism_source", "load_mechanism"]
 MechanismSource = str | Path | Mechanism | RobotParameters
 
 
-def load_mechanism(source: MechanismSource | MechanismModel) -> MechanismModel:
+def load_mechanism(
+    source: MechanismSource | MechanismModel, keys: Mapping[str, object] | None = None
+) -> MechanismModel:
     """A checked mechanism model.
 
     Parameters
@@ -35,23 +39,34 @@ def load_mechanism(source: MechanismSource | MechanismModel) -> MechanismModel:
         R-Min family (URDF + ``.closures.json``, ``rmin-pin urdf --robot rmin``), a
         description, or a design of the R-Min family
         (:func:`~rmin_pin.mechanism.builtins.from_design`).
+    keys : mapping, optional
+        Keys of a built-in generator (:func:`~rmin_pin.mechanism.builtins.mechanism_keys`,
+        e.g. ``{"torsion.stiffness": 5.0}``).
 
     Raises
+    ------
+    InputError
+        Keys for a source that is not a built-in generator, an unknown key, a value that
+        is not physical (the message names the key).
     ------
     ModelError
         Unknown name, unreadable or inconsistent files, a description that contradicts
         its URDF, cannot close, or has no equilibrium in its working mode at home.
     """
+    builtin = isinstance(source, str) and not (
+        source.endswith((".yaml", ".yml")) or Path(source).exists() or "/" in source
+    )
+    if keys and not builtin:
+        raise InputError(f"keys {sorted(keys)} apply to a built-in generator (3rrr, "
+                         f"rmin_torsion...), not to {source!r}: edit its files")  # fmt: skip
     if isinstance(source, MechanismModel):
         return source
     if isinstance(source, Mechanism):
         mech = source
     elif isinstance(source, RobotParameters):
         mech = from_design(source)
-    elif isinstance(source, str) and not (
-        source.endswith((".yaml", ".yml")) or Path(source).exists() or "/" in source
-    ):
-        mech = builtin_mechanism(source)
+    elif isinstance(source, str) and builtin:
+        mech = builtin_mechanism(source, keys)
     elif isinstance(source, str | Path) and _family_folder(Path(source)) is not None:
         from rmin_pin.core.loading import load_files
 

@@ -1,0 +1,140 @@
+"""Design studies of any mechanism (issue 23 item 3): generator keys, metrics, baselines.
+
+The keys are checked against an independent hand model of R-Min with torsion springs
+(planar kinematics and the Lagrange equations of each leg, solved by scipy), the study's
+baseline row against an independent evaluation of the baseline.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import fsolve
+
+import rmin_pin
+from rmin_pin.cli import main
+from rmin_pin.errors import InputError
+from rmin_pin.mechanism.builtins import mechanism_keys, rmin_torsion, three_rrr
+from rmin_pin.robots.registry import robot_parameters
+
+#: The built-ins' content hashes before they took keys (issue 22's numbers).
+HASH_3RRR = "f0e3932bdf7f4b63d2096a5e95486b7a1685a38a8492b5b03f35a33e9f229867"
+HASH_TORSION = "48f34ac5f4ada816549f42f9697569af81113ca1faf7f4b165a1d00fe1c615c0"
+
+
+# ------------------------------------------------------------------ generator keys
+def test_default_keys_give_the_builtins_hashes():
+    assert three_rrr().mechanism_hash == HASH_3RRR
+    assert rmin_torsion().mechanism_hash == HASH_TORSION
+    defaults = {k: v for k, v in mechanism_keys("3rrr").items()}
+    assert three_rrr(**defaults).mechanism_hash == HASH_3RRR
+    assert rmin_torsion(**{"torsion.stiffness": 2.0, "torsion.rest_angle": 0.0,
+                           "proximal.mass": 6.92}).mechanism_hash == HASH_TORSION
+    assert rmin_pin.load("rmin_torsion").mechanism_hash == HASH_TORSION
+    other = rmin_pin.load("rmin_torsion", **{"torsion.stiffness": 5.0})
+    assert other.mechanism_hash != HASH_TORSION
+    assert [s.stiffness for s in other.mechanism.torsion_springs] == [5.0, 5.0]
+    assert rmin_pin.load("3rrr", **{"distal.length": 0.25}).mechanism_hash != HASH_3RRR
+
+
+@pytest.mark.parametrize(
+    ("source", "keys", "culprit"),
+    [
+        ("rmin_torsion", {"torsion.stiffness": -1.0}, "torsion.stiffness"),
+        ("rmin_torsion", {"torsion.stiffness": math.nan}, "torsion.stiffness"),
+        ("rmin_torsion", {"torsion.rest_angle": 4.0}, "torsion.rest_angle"),
+        ("rmin_torsion", {"torsion.stifness": 1.0}, "torsion.stifness"),
+        ("rmin_torsion", {"spring.stiffness": 100.0}, "spring.stiffness"),  # no preload bar
+        ("rmin_torsion", {"proximal.mass": -1.0}, "proximal.mass"),
+        ("3rrr", {"platform.mass": 0.0}, "platform.mass"),
+        ("3rrr", {"base.radius": 1.0}, "base.radius"),  # legs cannot reach
+        ("3rrr", {"motor.torque_limit": "x"}, "motor.torque_limit"),
+    ],
+)
+def test_bad_keys_are_refused_naming_the_key(source, keys, culprit):
+    with pytest.raises(InputError, match=culprit.replace(".", r"\.")):
+        rmin_pin.load(source, **keys)
+
+
+def test_keys_on_files_are_refused(tmp_path):
+    from rmin_pin.mechanism.files import write_mechanism
+
+    write_mechanism(three_rrr(), tmp_path)
+    with pytest.raises(InputError, match="built-in generator"):
+        rmin_pin.load(tmp_path, **{"base.radius": 0.3})
+
+
+def _hand_equilibrium(k: float, rest: float, p=(0.0, -0.48)):
+    """R-Min with torsion springs held at P by its motors, by hand: each leg a chain of
+    three links from O_i1 = (-+b, 0) (absolute angles summed from +x towards +z), its
+    tip at P, and the Lagrange equations of each leg dU_i/dq_i = (tau_i, 0, 0) + J_i^T
+    f_i with f_2 = -f_1 (the force of one leg on the other), solved by scipy."""
+    params = robot_parameters("rmin")
+    b, g = params.base_half_width, 9.81
+
+    def chain(q, i):
+        """Joints O_i1.., tip and (mass, com) of each link of leg i."""
+        x0 = -b if i == 0 else b
+        joints, coms, th = [np.array([x0, 0.0])], [], 0.0
+        for qj, link in zip(q, params.legs[i], strict=True):
+            th += qj
+            u = np.array([math.cos(th), math.sin(th)])
+            coms.append((link.mass, joints[-1] + link.com * u))
+            joints.append(joints[-1] + link.length * u)
+        return joints, coms
+
+    def leg_terms(q, i):
+        """Tip, its Jacobian (column j: perp(tip - O_ij), perp(x, z) = (-z, x)) and dU/dq."""
+        joints, coms = chain(q, i)
+        tip = joints[-1]
+        J = np.array([[-(tip - o)[1], (tip - o)[0]] for o in joints[:3]]).T
+        dU = np.array([sum(m * g * (c[0] - joints[j][0]) for m, c in coms[j:])
+                       for j in range(3)])  # fmt: skip
+        dU[2] += k * (q[2] - rest)
+        return tip, J, dU
+
+    def residual(x):
+        q1, q2, f, tau = x[0:3], x[3:6], x[6:8], x[8:10]
+        r = []
+        for q, i, fi in ((q1, 0, f), (q2, 1, -f)):
+            tip, J, dU = leg_terms(q, i)
+            r += [tip - p, dU - np.array([tau[i], 0, 0]) - J.T @ fi]
+        return np.concatenate(r)
+
+    guess = dict(rmin_torsion().home.q)  # straight arms, not the equilibrium
+    x0 = np.array([guess[n] for n in ("q11", "q12", "q13", "q21", "q22", "q23")] + [0.0] * 4)
+    x, _, ok, msg = fsolve(residual, x0, full_output=True, xtol=1e-14)
+    assert np.max(np.abs(residual(x))) < 1e-10, msg
+    return x[:6], x[8:10]
+
+
+@pytest.mark.parametrize(("k", "rest"), [(1.0, 0.0), (2.0, 0.0), (5.0, 0.0), (2.0, 0.2)])
+def test_torsion_keys_change_the_home_torques_as_the_torsion_law_predicts(k, rest):
+    mm = rmin_pin.load("rmin_torsion", **{"torsion.stiffness": k, "torsion.rest_angle": rest})
+    eq = mm.home_equilibrium
+    q, tau = _hand_equilibrium(k, rest)
+    assert eq.q == pytest.approx(q, abs=1e-7)
+    assert eq.motor_torques == pytest.approx(tau, abs=1e-6)
+
+
+def test_torsion_stiffness_moves_the_home_torques():
+    taus = [rmin_pin.load("rmin_torsion", **{"torsion.stiffness": k}).home_equilibrium
+            .motor_torques for k in (1.0, 2.0, 5.0)]  # fmt: skip
+    assert abs(taus[0][0] - taus[2][0]) > 1e-3
+
+
+def test_set_on_the_mechanism_commands(tmp_path, capsys):
+    import json
+
+    argv = ["gsm", "--robot", "rmin_torsion", "--set", "torsion.stiffness=5", "--p", "0",
+            "-0.48"]
+    assert main(argv) == 0
+    printed = json.loads(capsys.readouterr().out)
+    want = rmin_pin.load("rmin_torsion", **{"torsion.stiffness": 5.0}).home_equilibrium
+    assert printed["motor_torques"] == pytest.approx(want.motor_torques.tolist(), abs=1e-9)
+    assert main(["gsm", "--robot", "rmin_torsion", "--set", "torsion.stiffness=-5", "--p",
+                 "0", "-0.48"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "torsion.stiffness" in err and "\n" not in err
