@@ -12,6 +12,7 @@ from rmin_pin.cli._budget import add_force_argument, check_cells, check_designs,
 from rmin_pin.cli._budget import workers as _workers
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
 from rmin_pin.cli._figure_args import add_figure_arguments
+from rmin_pin.cli._mechanism_args import MECHANISM_NAMES, add_mechanism_arguments
 from rmin_pin.errors import InputError, extra
 from rmin_pin.impact.pool import MAX_PROCESSES
 
@@ -26,9 +27,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         "its hash and full parameters) and the figures. A killed run resumes where it "
         "stopped (the same --out). Default: a local cluster on 127.0.0.1; --scheduler "
         "or DASK_SCHEDULER_ADDRESS for a cluster. Progress on stderr, a JSON summary "
-        "on stdout.",
+        "on stdout. --robot rmin_torsion / 3rrr or --mechanism: a study of a mechanism "
+        "generator's keys (metrics workspace, safety, impact). --baseline names the "
+        "reference designs (found by content hash); ratios.csv divides every metric by "
+        "theirs.",
     )
-    add_design_arguments(p)
+    add_design_arguments(p, extra_choices=MECHANISM_NAMES)
+    add_mechanism_arguments(p)
+    p.add_argument("--baseline", action="append", default=[], metavar="NAME|FILE|FOLDER",
+                   help="a reference design (fivebar, rmin, rmin_plus, rmin_torsion, 3rrr, a "
+                   "design .toml or a mechanism folder; repeatable); default fivebar for the "
+                   "R-Min family, none for a mechanism")
+    p.add_argument("--bodies", default="head",
+                   help="body regions of a mechanism's impacts (comma list)")
     p.add_argument(
         "--vary",
         action="append",
@@ -39,8 +50,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--metrics",
-        default="workspace,statics,safety,impact,tracking",
-        help="comma list of workspace, statics, safety, impact, permissible, tracking",
+        default=None,
+        help="comma list of workspace, statics, safety, impact, permissible, tracking "
+        "(default all but permissible); for a mechanism of workspace, safety, impact "
+        "(default workspace,safety)",
     )
     p.add_argument("--resolution", type=float, default=0.01, help="workspace cell [m]")
     p.add_argument("--speed", type=float, default=1.0, help="ve(tc) of the impacts [m/s]")
@@ -134,11 +147,20 @@ def _check_work(args: argparse.Namespace, base) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from rmin_pin.explore.baselines import DEFAULT_FAMILY_BASELINE, family_baselines
     from rmin_pin.explore.sweep import explore
 
+    if args.mechanism is not None or args.robot in MECHANISM_NAMES:
+        from rmin_pin.cli.explore_mechanism import run_mechanism_explore
+
+        return run_mechanism_explore(args)
+    if args.metrics is None:
+        args.metrics = "workspace,statics,safety,impact,tracking"
     base = design_from_args(args)
+    baselines = family_baselines(args.baseline or [DEFAULT_FAMILY_BASELINE])
     _check_work(args, base)
     common = dict(
+        baselines=[b.family for b in baselines],
         metrics=args.metrics,
         out=args.out,
         resolution=args.resolution,
@@ -170,23 +192,29 @@ def run(args: argparse.Namespace) -> int:
         varied = [text.partition("=")[0].strip() for text in args.vary]
     out = Path(args.out)
     figures = [] if args.no_plots else _figures(df, out, varied)
+    from rmin_pin.explore.baselines import write_ratios
+
+    ratios = write_ratios(out, df, baselines)
     summary: dict[str, Any] = {
         "out": str(out),
         "rows": int(len(df)),
         "table": [str(out / "results.parquet"), str(out / "results.csv")],
+        "baselines": {b.label: b.design_hash for b in baselines},
+        "ratios": [str(p) for p in ratios],
         "figures": figures,
     }
     if "workspace.area_m2" in df:
         summary["area_m2"] = dict(zip(df["design_hash"], df["workspace.area_m2"], strict=True))
-    summary |= _front(df, out, args.constraint)
+    summary |= _front(df, out, args.constraint, baselines)
     print(json.dumps(summary, indent=2))
     return 0
 
 
-def _front(df, out: Path, constraints: list[str]) -> dict:
-    """The non-dominated designs (``pareto.csv``) and, with the five-bar among the rows
-    (by content hash, not by name), those below it in both worst forces and within the
-    ``--constraint`` bounds, the largest workspace first."""
+def _front(df, out: Path, constraints: list[str], baselines) -> dict:
+    """The non-dominated designs (``pareto.csv``) and, for each baseline (its row found
+    by content hash), the designs below it in both worst forces and within the
+    ``--constraint`` bounds, the largest workspace first; the best compromise is the
+    first below the first baseline."""
     from rmin_pin.explore.pareto import best_compromise, pareto_designs, reference_names
     from rmin_pin.explore.search import parse_constraint
     from rmin_pin.files import atomic_write_text
@@ -195,19 +223,25 @@ def _front(df, out: Path, constraints: list[str]) -> dict:
     if not all(c in df for c in objectives):
         return {}
     refs = reference_names(df)
-    designs = df[[r is None for r in refs]]
+    hashes = {b.design_hash for b in baselines}
+    designs = df[[r is None and h not in hashes for r, h in zip(refs, df["design_hash"],
+                                                                 strict=True)]]  # fmt: skip
     front = pareto_designs(designs, objectives)
     atomic_write_text(out / "pareto.csv", front.to_csv(index=False))
     info: dict = {"pareto": [str(out / "pareto.csv"), list(front["design_hash"])]}
-    five = df[[r == "fivebar" for r in refs]]
-    if len(five) and "workspace.area_m2" in df:
-        for c in map(parse_constraint, constraints):
-            if c.column in designs:
-                ok = [c.violation(r) <= 0.0 for r in designs.to_dict("records")]
-                designs = designs[ok]
-        best = best_compromise(designs, five.iloc[0], objectives)
-        info["below_fivebar"] = list(best["design_hash"])
-        info["best_compromise"] = None if best.empty else best.iloc[0]["design_hash"]
+    if "workspace.area_m2" not in df:
+        return info
+    for c in map(parse_constraint, constraints):
+        if c.column in designs:
+            ok = [c.violation(r) <= 0.0 for r in designs.to_dict("records")]
+            designs = designs[ok]
+    info["below_baseline"] = {}
+    for b in baselines:
+        row = df[df["design_hash"] == b.design_hash]
+        best = best_compromise(designs, row.iloc[0], objectives)
+        info["below_baseline"][b.label] = list(best["design_hash"])
+        if "best_compromise" not in info:
+            info["best_compromise"] = None if best.empty else best.iloc[0]["design_hash"]
     return info
 
 

@@ -23,17 +23,24 @@ import logging
 import os
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, Protocol
 
 from rmin_pin.errors import extra
 from rmin_pin.explore.evaluation import evaluate_design
-from rmin_pin.explore.settings import EvaluationSettings
 from rmin_pin.explore.table import ResultTable
 from rmin_pin.robots.parameters import RobotParameters
 
-__all__ = ["LOCALHOST", "scheduler_address", "dask_client", "evaluate_on", "task_key"]
+__all__ = ["LOCALHOST", "scheduler_address", "dask_client", "evaluate_on", "task_key", "Identified"]
 
 LOCALHOST = "127.0.0.1"
+
+
+class Identified(Protocol):
+    """What a task receives: a design (family or mechanism) with its content hash."""
+
+    @property
+    def design_hash(self) -> str: ...
 
 
 def scheduler_address(scheduler: str | None = None) -> str | None:
@@ -105,19 +112,23 @@ def dask_client(
         cluster.close()
 
 
-def task_key(design: RobotParameters, settings: EvaluationSettings) -> str:
+def task_key(design: Identified, settings: Any) -> str:
     """Dask key of a design's evaluation: the same design and settings, the same key."""
     return f"rmin-evaluate-{settings.settings_hash}-{design.design_hash}"
 
 
 def evaluate_on(
     client,
-    designs: Sequence[RobotParameters],
+    designs: Sequence[RobotParameters] | Sequence[Identified],
     table: ResultTable,
     progress: bool = True,
     label: str = "explore",
+    task: Callable[[Any, Any], dict] = evaluate_design,
 ) -> list[dict]:
-    """Evaluate the designs without a record in ``table`` as Dask tasks.
+    """Evaluate the designs without a record in ``table`` as Dask tasks (``task(design,
+    settings)``: :func:`~rmin_pin.explore.evaluation.evaluate_design` for the R-Min
+    family, :func:`~rmin_pin.explore.mechanism_evaluation.evaluate_mechanism_design`
+    for any mechanism).
 
     Each record is stored as soon as its task ends; the table files are rewritten at
     most every 2 s and at the end. Returns the records of ``designs`` in order.
@@ -134,7 +145,7 @@ def evaluate_on(
     todo = {d.design_hash: d for d in designs if d.design_hash not in table}
     settings = table.settings
     futures = [
-        client.submit(evaluate_design, d, settings, key=task_key(d, settings), pure=False)
+        client.submit(task, d, settings, key=task_key(d, settings), pure=False)
         for d in todo.values()
     ]
     total, done = len({d.design_hash for d in designs}), len(designs) - len(todo)

@@ -21,7 +21,7 @@ from rmin_pin.robots.keys import design_keys, parse_override
 from rmin_pin.robots.parameters import RobotParameters
 from rmin_pin.robots.registry import design_of
 
-__all__ = ["GridPoint", "parse_vary", "parse_range", "design_grid", "check_keys"]
+__all__ = ["GridPoint", "parse_vary", "parse_range", "parse_values", "design_grid", "check_keys"]
 
 
 class GridPoint(NamedTuple):
@@ -52,7 +52,13 @@ def check_keys(base: RobotParameters, keys: Sequence[str]) -> None:
             raise ParameterError(key, value, "not a number: only numeric keys can be varied")
 
 
-def _values_text(key: str, text: str, base: RobotParameters) -> list:
+def parse_values(key: str, text: str) -> list:
+    """The values of ``START:STOP:COUNT`` or ``A,B,C`` for ``key`` (floats), checked
+    finite and distinct (a mechanism generator's key; :func:`parse_vary` for a design)."""
+    return _values_text(key, text, None)
+
+
+def _values_text(key: str, text: str, base: RobotParameters | None) -> list:
     if ":" in text:
         parts = text.split(":")
         if len(parts) != 3:

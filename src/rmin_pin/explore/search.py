@@ -147,6 +147,7 @@ def search(
     speed: float = 1.0,
     permissible_speeds: Iterable[float] = (1.0, 1.5, 2.0),
     references: bool = False,
+    baselines: Sequence[RobotParameters] = (),
     scheduler: str | None = None,
     n_workers: int | None = None,
     security=None,
@@ -171,7 +172,9 @@ def search(
     n_trials, population, seed : int
         Designs evaluated, NSGA-II population size, seed of the sampler.
     references : bool
-        Also evaluate the paper's three robots (not part of the search). The other
+        Also evaluate the paper's three robots (not part of the search).
+    baselines : sequence of RobotParameters
+        Reference designs, evaluated too (not part of the search). The other
         parameters are those of :func:`rmin_pin.explore.sweep.explore`.
 
     Raises
@@ -229,8 +232,9 @@ def search(
                 )
             evaluate_on(live[0], designs, table, progress, label)
 
-        if references:
-            run(reference_designs(), "search: references")
+        others = [*(reference_designs() if references else []), *baselines]
+        if others:
+            run(others, "search: references and baselines")
         generation = 0
         while len(trials) < n_trials:
             batch = [study.ask() for _ in range(min(population, n_trials - len(trials)))]

@@ -57,6 +57,7 @@ def explore(
     speed: float = 1.0,
     permissible_speeds: Iterable[float] = (1.0, 1.5, 2.0),
     references: bool = False,
+    baselines: Sequence[RobotParameters] = (),
     scheduler: str | None = None,
     n_workers: int | None = None,
     security=None,
@@ -83,6 +84,9 @@ def explore(
         Settings of the metrics (:class:`EvaluationSettings`).
     references : bool
         Also evaluate the paper's three robots (rows after the grid).
+    baselines : sequence of RobotParameters
+        Reference designs the study is compared with (rows after the grid, found by
+        their ``design_hash``: :mod:`rmin_pin.explore.baselines`).
     scheduler : str, optional
         Dask scheduler address; default ``DASK_SCHEDULER_ADDRESS``, else a local
         cluster on 127.0.0.1 (:func:`rmin_pin.explore.cluster.dask_client`).
@@ -118,9 +122,10 @@ def explore(
     if vary is not None and not isinstance(vary, Mapping):
         vary = dict(parse_vary(text, base) for text in vary)
     designs = [p.design for p in design_grid(base, vary or {})]
-    if references:
-        designs += [d for d in reference_designs() if d.design_hash not in
-                    {x.design_hash for x in designs}]
+    others = [*(reference_designs() if references else []), *baselines]
+    for d in others:
+        if d.design_hash not in {x.design_hash for x in designs}:
+            designs.append(d)
     study = study_of("grid", base, grid={k: list(v) for k, v in (vary or {}).items()})
     with directory_lock(out):  # before the first write: two runs never share a folder
         table = ResultTable(out, settings, study)

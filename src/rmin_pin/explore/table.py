@@ -28,19 +28,31 @@ import json
 import warnings
 from collections.abc import Iterable, Mapping
 from pathlib import Path
+from typing import Protocol
 
 from rmin_pin.errors import InputError, ParameterError, extra
 from rmin_pin.explore.settings import EvaluationSettings
 from rmin_pin.files import atomic_write_bytes
 from rmin_pin.stored import check_stamped, read_json, unstamped, write_stamped
 
-__all__ = ["ResultTable", "write_atomic", "TIMING_COLUMNS", "study_difference"]
+__all__ = ["ResultTable", "StudySettings", "write_atomic", "TIMING_COLUMNS", "study_difference"]
 
 MANIFEST = "explore.json"
 #: Columns that depend on the machine, not on the design (left out of comparisons).
 TIMING_COLUMNS = ("wall_time_s",)
 #: Columns every record holds.
 _RECORD_KEYS = ("design_hash", "name", "settings_hash")
+
+
+class StudySettings(Protocol):
+    """What a results folder needs of a study's settings (:class:`EvaluationSettings`
+    for the R-Min family, :class:`~rmin_pin.explore.mechanism_evaluation.MechanismSettings`
+    for any mechanism)."""
+
+    @property
+    def settings_hash(self) -> str: ...
+
+    def as_dict(self) -> dict: ...
 
 
 def write_atomic(path: Path, data: bytes | str) -> None:
@@ -122,7 +134,7 @@ class ResultTable:
         be read.
     """
 
-    def __init__(self, out: str | Path, settings: EvaluationSettings,
+    def __init__(self, out: str | Path, settings: StudySettings,
                  study: Mapping | None = None) -> None:
         self.out = Path(out)
         self.settings = settings
@@ -175,8 +187,14 @@ class ResultTable:
             raise ParameterError("out", str(out), f"has no {MANIFEST}: not a results folder")
         stored = _manifest(manifest)
         try:
-            settings = EvaluationSettings.from_dict(stored["settings"])
-        except (KeyError, TypeError) as exc:
+            settings: StudySettings
+            if stored["settings"].get("kind") == "mechanism":
+                from rmin_pin.explore.mechanism_evaluation import MechanismSettings
+
+                settings = MechanismSettings.from_dict(stored["settings"])
+            else:
+                settings = EvaluationSettings.from_dict(stored["settings"])
+        except (KeyError, TypeError, InputError) as exc:
             raise ParameterError("out", str(manifest), f"its settings cannot be read ({exc})"
                                  ) from None
         return cls(out, settings)

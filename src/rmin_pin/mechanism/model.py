@@ -237,6 +237,11 @@ class MechanismModel:
             )
         return j
 
+    def point_ref(self, frame: str, offset=(0.0, 0.0)) -> PointRef:
+        """The point fixed to ``frame`` at ``offset`` in its (x, z) axes [m] (a contact
+        point that is not a named point; ModelError for a frame not in the URDF)."""
+        return self._point(frame, offset, f"point on {frame!r}")
+
     def _point(self, frame: str, offset, what: str) -> PointRef:
         model = self.model
         if frame == WORLD:

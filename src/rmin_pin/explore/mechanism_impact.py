@@ -1,0 +1,41 @@
+"""The one call a mechanism study makes to the impact layer: a simulated peak force.
+
+:func:`peak_force` takes a mechanism, a contact configuration of the study
+(:class:`~rmin_pin.explore.mechanism_cases.ContactCase`), a body region and a speed and
+returns the peak IFMD force of the simulated impact [N]. It is the seam between the
+study and the mechanism impact pipeline of issue 23 item 2 (an impact configuration as
+data, the approach planned on the mechanism's own workspace, its tree plant and
+controller); :func:`impact_available` says whether that pipeline is installed, so
+that a study asking for ``impact`` without it is refused before any work.
+"""
+
+from __future__ import annotations
+
+from rmin_pin.errors import InputError
+from rmin_pin.explore.mechanism_cases import ContactCase
+from rmin_pin.mechanism.model import MechanismModel
+
+__all__ = ["IMPACT_MISSING", "impact_available", "peak_force"]
+
+IMPACT_MISSING = (
+    "impact: the simulated impacts of a mechanism (issue 23 item 2) are not in this "
+    "version of rmin_pin yet; use --metrics workspace,safety (Annex A's prediction "
+    "from m_eff is in the safety columns)"
+)
+
+
+def impact_available() -> bool:
+    """Whether the mechanism impact pipeline is installed."""
+    return False
+
+
+def peak_force(mm: MechanismModel, case: ContactCase, body: str, speed: float) -> float:
+    """Peak force [N] of ``body`` hit at ``case``'s contact point along its direction at
+    ``speed`` [m/s], by simulation on the mechanism's tree plant.
+
+    Raises
+    ------
+    InputError
+        The mechanism impact pipeline is not installed (:data:`IMPACT_MISSING`).
+    """
+    raise InputError(IMPACT_MISSING)
