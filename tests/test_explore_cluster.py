@@ -70,10 +70,11 @@ def test_killed_grid_resumes_to_the_uninterrupted_table(tmp_path):
         proc.send_signal(signal.SIGKILL)
         proc.wait()
         done = {p.name: p.stat().st_mtime_ns for p in records.glob("*.json")}
-        assert 1 <= len(done) < 4, f"not killed midway: {len(done)} records"
-        rmin_pin.explore("rmin", GRID, out=killed, client=client, **KW)
+        assert 1 <= len(done) < 5, f"not killed midway: {len(done)} records"
+        five = [rmin_pin.design_of("fivebar")]  # the CLI's default baseline
+        rmin_pin.explore("rmin", GRID, out=killed, client=client, baselines=five, **KW)
         after = {p.name: p.stat().st_mtime_ns for p in records.glob("*.json")}
-        assert len(after) == 4 and all(after[k] == v for k, v in done.items())  # not recomputed
-        rmin_pin.explore("rmin", GRID, out=whole, client=client, **KW)
+        assert len(after) == 5 and all(after[k] == v for k, v in done.items())  # not recomputed
+        rmin_pin.explore("rmin", GRID, out=whole, client=client, baselines=five, **KW)
     pd.testing.assert_frame_equal(_frame(killed), _frame(whole))
-    assert len(_frame(whole)) == 4
+    assert len(_frame(whole)) == 5

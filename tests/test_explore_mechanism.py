@@ -138,3 +138,163 @@ def test_set_on_the_mechanism_commands(tmp_path, capsys):
                  "0", "-0.48"]) == 2
     err = capsys.readouterr().err.strip()
     assert "torsion.stiffness" in err and "\n" not in err
+
+
+# ------------------------------------------------------------------ studies
+@pytest.fixture(scope="module")
+def client():
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster, Client(cluster) as c:
+        yield c
+
+
+GRID = ["torsion.stiffness=1,5"]
+COARSE = 0.05  #: [m] cells of the tests' workspace maps
+
+
+def test_tiny_study_writes_table_and_ratios_with_the_baseline_found_by_hash(tmp_path, client):
+    """The baseline is a design file under another name with the five-bar's numbers: its
+    row is the five-bar's content hash; the row equals an independent evaluation (the
+    family core's kr and m_eff at Table 4, the workspace map of the mechanism core), the
+    ratios the division of the table's rows."""
+    import pandas as pd
+
+    from rmin_pin.explore.metrics import check_configuration, safety_metric
+    from rmin_pin.explore.mechanism_sweep import explore_mechanism
+    from rmin_pin.mechanism.builtins import from_design
+    from rmin_pin.mechanism.loading import load_mechanism
+    from rmin_pin.mechanism.workspace import mechanism_workspace
+    from rmin_pin.robots.design_file import write_design
+    from rmin_pin.robots.naming import BUILTIN_HASHES
+
+    five = rmin_pin.design_of("fivebar")
+    import dataclasses
+
+    mine = write_design(dataclasses.replace(five, name="mine"), tmp_path / "mine.toml")
+    study = explore_mechanism("rmin_torsion", GRID, "workspace,safety", tmp_path / "et",
+                              baselines=[str(mine)], resolution=COARSE, client=client,
+                              progress=False)  # fmt: skip
+    df = pd.read_csv(tmp_path / "et" / "results.csv")
+    assert len(df) == 3 and study.baselines[0].design_hash == BUILTIN_HASHES["fivebar"]
+    base = df[df["design_hash"] == BUILTIN_HASHES["fivebar"]].iloc[0]
+    assert base["name"] == "mine" and base["kind"] == "family"
+    robot = rmin_pin.load("fivebar")  # the family core
+    family = safety_metric(robot, {c: check_configuration(robot, c) for c in
+                                   ("Co", "Cp", "So", "Sp")})  # fmt: skip
+    for c in ("Co", "Cp", "So", "Sp"):
+        for col in (f"safety.{c}.kr_N_per_m", f"safety.{c}.m_eff_kg"):
+            assert base[col] == pytest.approx(family[col], rel=1e-9), col
+    mm = load_mechanism(from_design(five))
+    area = mechanism_workspace(mm, mm.home_equilibrium, COARSE).area
+    assert base["workspace.area_m2"] == pytest.approx(area, rel=1e-12)
+    ratios = pd.read_csv(tmp_path / "et" / "ratios.csv")
+    assert len(ratios) == 3 and set(ratios["baseline_hash"]) == {BUILTIN_HASHES["fivebar"]}
+    for _, row in ratios.iterrows():
+        rec = df[df["design_hash"] == row["design_hash"]].iloc[0]
+        for col in ("workspace.area_m2", "safety.Co.m_eff_kg", "safety.m_eff_max_kg"):
+            assert row[col] == pytest.approx(rec[col] / base[col], rel=1e-12)
+    own = ratios[ratios["design_hash"] == BUILTIN_HASHES["fivebar"]].iloc[0]
+    assert own["safety.kr_max_N_per_m"] == 1.0
+    k = {d.design_hash: dict(d.keys)["torsion.stiffness"] for d in study.designs}
+    assert sorted(k.values()) == [1.0, 5.0]
+    assert (tmp_path / "et" / "pareto.csv").is_file()
+
+
+def test_study_resumes_and_evaluates_only_what_is_missing(tmp_path, client):
+    from rmin_pin.explore.mechanism_sweep import explore_mechanism
+
+    kw = dict(baselines=["fivebar"], resolution=COARSE, client=client, progress=False)
+    first = explore_mechanism("rmin_torsion", GRID, "safety", tmp_path, **kw)
+    records = tmp_path / "records"
+    stamps = {p.name: p.stat().st_mtime_ns for p in records.glob("*.json")}
+    assert len(stamps) == 3
+    lost = sorted(stamps)[0]
+    (records / lost).unlink()  # a run killed before this record
+    again = explore_mechanism("rmin_torsion", GRID, "safety", tmp_path, **kw)
+    after = {p.name: p.stat().st_mtime_ns for p in records.glob("*.json")}
+    assert {k: v for k, v in after.items() if k != lost} == {
+        k: v for k, v in stamps.items() if k != lost}
+    cols = [c for c in first.table if not c.startswith("time.") and c != "wall_time_s"]
+    assert first.table[cols].equals(again.table[cols])
+    with pytest.raises(rmin_pin.ParameterError, match="other settings"):
+        explore_mechanism("rmin_torsion", GRID, "workspace", tmp_path, **kw)
+
+
+@pytest.mark.parametrize(
+    ("vary", "culprit"),
+    [
+        (["torsion.stifness=1,2"], "torsion.stifness"),
+        (["torsion.stiffness=-1,2"], "torsion.stiffness"),
+        (["spring.stiffness=1,2"], "spring.stiffness"),
+        (["torsion.stiffness=1,1"], "torsion.stiffness"),
+        (["working_mode.q11=1,2"], "working_mode.q11"),
+        ([], "vary"),
+    ],
+)
+def test_bad_studies_fail_before_any_work(tmp_path, vary, culprit):
+    from rmin_pin.explore.mechanism_sweep import explore_mechanism
+
+    out = tmp_path / "never"
+    with pytest.raises((InputError, rmin_pin.ParameterError), match=culprit.replace(".", r"\.")):
+        explore_mechanism("rmin_torsion", vary, "safety", out, baselines=["fivebar"])
+    assert not out.exists()
+    with pytest.raises(InputError, match="--baseline nowhere"):
+        explore_mechanism("rmin_torsion", GRID, "safety", out, baselines=["nowhere"])
+    assert not out.exists()
+
+
+def test_impact_without_the_pipeline_is_refused_in_one_line(tmp_path, capsys):
+    from rmin_pin.explore.mechanism_impact import impact_available
+
+    if impact_available():
+        pytest.skip("the mechanism impact pipeline is installed")
+    argv = ["explore", "--robot", "rmin_torsion", "--vary", "torsion.stiffness=1,2",
+            "--metrics", "workspace,safety,impact", "--baseline", "fivebar", "--out",
+            str(tmp_path / "never")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "impact" in err and "\n" not in err
+    assert not (tmp_path / "never").exists()
+
+
+def test_cli_study_prints_its_baseline_and_table(tmp_path, capsys, client):
+    import json
+
+    argv = ["explore", "--robot", "3rrr", "--vary", "distal.mass=0.3,0.5", "--metrics",
+            "safety", "--baseline", "3rrr", "--scheduler", client.scheduler.address,
+            "--out", str(tmp_path), "--no-progress"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["baselines"] == {"3rrr": HASH_3RRR} and out["rows"] == 3
+    import pandas as pd
+
+    df = pd.read_csv(tmp_path / "results.csv").sort_values("design.distal.mass")
+    assert df["design.distal.mass"].tolist() == [0.3, 0.4, 0.5]
+    assert df["safety.m_eff_max_kg"].is_monotonic_increasing  # heavier links, heavier contact
+    assert (tmp_path / "pareto.png").stat().st_size > 5_000
+
+
+def test_family_study_names_its_default_baseline_and_writes_ratios(tmp_path, capsys, client):
+    import json
+
+    import pandas as pd
+
+    from rmin_pin.robots.naming import BUILTIN_HASHES
+
+    argv = ["explore", "--robot", "rmin", "--vary", "spring.stiffness=100,200", "--metrics",
+            "workspace", "--resolution", "0.05", "--scheduler", client.scheduler.address,
+            "--out", str(tmp_path), "--no-progress", "--no-plots"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["baselines"] == {"fivebar": BUILTIN_HASHES["fivebar"]}
+    df = pd.read_csv(tmp_path / "results.csv")
+    ratios = pd.read_csv(tmp_path / "ratios.csv")
+    base = df[df["design_hash"] == BUILTIN_HASHES["fivebar"]]["workspace.area_m2"].item()
+    assert len(ratios) == 3
+    assert ratios["workspace.area_m2"].to_numpy() == pytest.approx(
+        df["workspace.area_m2"].to_numpy() / base, rel=1e-12)
+    argv[argv.index("--out") + 1] = str(tmp_path / "never")
+    assert main([*argv, "--baseline", "rmin_torsion"]) == 2
+    assert "R-Min family" in capsys.readouterr().err
