@@ -161,8 +161,8 @@ def test_tiny_study_writes_table_and_ratios_with_the_baseline_found_by_hash(tmp_
     ratios the division of the table's rows."""
     import pandas as pd
 
-    from rmin_pin.explore.metrics import check_configuration, safety_metric
     from rmin_pin.explore.mechanism_sweep import explore_mechanism
+    from rmin_pin.explore.metrics import check_configuration, safety_metric
     from rmin_pin.mechanism.builtins import from_design
     from rmin_pin.mechanism.loading import load_mechanism
     from rmin_pin.mechanism.workspace import mechanism_workspace
