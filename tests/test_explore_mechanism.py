@@ -298,3 +298,26 @@ def test_family_study_names_its_default_baseline_and_writes_ratios(tmp_path, cap
     argv[argv.index("--out") + 1] = str(tmp_path / "never")
     assert main([*argv, "--baseline", "rmin_torsion"]) == 2
     assert "R-Min family" in capsys.readouterr().err
+
+
+def test_nsga2_search_over_a_generator_key_resumes_by_replaying(tmp_path, client):
+    import json
+
+    from rmin_pin.explore.mechanism_search import search_mechanism
+
+    kw = dict(objectives=["safety.m_eff_max_kg", "safety.kr_max_N_per_m"],
+              constraints=["safety.Co.max_torque_Nm<=23.9"], metrics="safety", out=tmp_path,
+              n_trials=4, population=2, baselines=["fivebar"], progress=False)
+    first = search_mechanism("rmin_torsion", ["torsion.stiffness=0.5:10"], client=client, **kw)
+    stamps = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "records").glob("*.json")}
+    again = search_mechanism("rmin_torsion", ["torsion.stiffness=0.5:10"], **kw)  # no cluster
+    assert [t["params"] for t in again.trials] == [t["params"] for t in first.trials]
+    assert stamps == {p.name: p.stat().st_mtime_ns for p in (tmp_path / "records").glob("*")}
+    assert len(first.table) == 5 and first.pareto  # 4 trials and the baseline
+    for t in first.trials:  # each trial's design is the generator at the suggested key
+        want = rmin_pin.load("rmin_torsion", **t["params"]).mechanism_hash
+        assert t["design_hash"] == want and t["state"] == "COMPLETE"
+    assert json.loads((tmp_path / "search.json").read_text())["pareto"] == first.pareto
+    assert (tmp_path / "ratios.csv").is_file()
+    with pytest.raises(InputError, match="torsion.stiffness"):
+        search_mechanism("rmin_torsion", ["torsion.stiffness=-1:10"], **kw)

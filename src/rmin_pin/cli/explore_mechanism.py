@@ -13,7 +13,7 @@ from rmin_pin.errors import InputError
 
 __all__ = ["run_mechanism_explore"]
 
-_FAMILY_ONLY = ("search", "references", "objective", "constraint", "design", "overrides")
+_FAMILY_ONLY = ("references", "design", "overrides")
 
 
 def _refuse_family_options(args: argparse.Namespace) -> None:
@@ -46,9 +46,14 @@ def run_mechanism_explore(args: argparse.Namespace) -> int:
                          "3rrr) or give the folder as --baseline")  # fmt: skip
     if not args.vary:
         raise InputError("explore: give at least one --vary KEY=SPEC (an empty grid)")
-    check_designs(math.prod(map(_axis_count, args.vary)), args.force, "--vary")
+    if args.search:
+        check_designs(args.trials, args.force, f"--trials {args.trials}")
+    else:
+        check_designs(math.prod(map(_axis_count, args.vary)), args.force, "--vary")
     metrics = args.metrics or "workspace,safety"
     bodies = tuple(b.strip() for b in args.bodies.split(",") if b.strip())
+    if args.search:
+        return _search(args, metrics, bodies)
     study = explore_mechanism(
         args.robot, args.vary, metrics, args.out, baselines=args.baseline,
         resolution=args.resolution, speed=args.speed, bodies=bodies,
@@ -89,3 +94,28 @@ def run_mechanism_explore(args: argparse.Namespace) -> int:
 _SUMMARY = ("workspace.area_m2", "safety.kr_max_N_per_m", "safety.m_eff_max_kg",
             "impact.worst_N")  # fmt: skip
 
+
+
+def _search(args: argparse.Namespace, metrics: str, bodies: tuple[str, ...]) -> int:
+    """``--search``: NSGA-II over the ``--vary`` ranges (KEY=LOW:HIGH)."""
+    from rmin_pin.cli.explore import _security
+    from rmin_pin.explore.mechanism_search import search_mechanism
+
+    result = search_mechanism(
+        args.robot, args.vary, args.objective or None, args.constraint, metrics, args.out,
+        n_trials=args.trials, population=args.population, seed=args.seed,
+        baselines=args.baseline, resolution=args.resolution, speed=args.speed, bodies=bodies,
+        scheduler=args.scheduler, n_workers=args.workers, security=_security(args),
+        progress=not args.no_progress,
+    )  # fmt: skip
+    out = Path(args.out)
+    summary = {
+        "out": str(out),
+        "robot": args.robot,
+        "rows": int(len(result.table)),
+        "search": str(out / "search.json"),
+        "objectives": [o._asdict() for o in result.objectives],
+        "pareto": result.pareto,
+    }
+    print(json.dumps(summary, indent=2, default=str))
+    return 0

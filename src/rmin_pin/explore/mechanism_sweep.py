@@ -32,13 +32,14 @@ from rmin_pin.explore.mechanism_evaluation import (
     generator_design,
 )
 from rmin_pin.explore.pareto import non_dominated
-from rmin_pin.explore.sweep import _plain
+from rmin_pin.explore.sweep import plain_json
 from rmin_pin.explore.table import ResultTable
 from rmin_pin.files import atomic_write_text, directory_lock
 from rmin_pin.mechanism.builtins import MECHANISM_NAMES, mechanism_keys
 from rmin_pin.mechanism.loading import load_mechanism
 
 __all__ = ["MechanismStudy", "mechanism_grid", "explore_mechanism", "mechanism_front",
+           "check_generator_key",
            "default_objectives"]  # fmt: skip
 
 
@@ -74,13 +75,13 @@ def mechanism_grid(source: str, vary: Mapping[str, Sequence] | Iterable[str]) ->
             pairs.append((key.strip(), raw.strip()))
         keys_known = mechanism_keys(source)
         for key, _ in pairs:
-            _check_key(source, key, keys_known)
+            check_generator_key(source, key, keys_known)
         vary = {key: parse_values(key, raw) for key, raw in pairs}
     if not vary or any(len(v) == 0 for v in vary.values()):
         raise InputError("vary: empty grid: vary at least one key over at least one value")
     known = mechanism_keys(source)
     for key in vary:
-        _check_key(source, key, known)
+        check_generator_key(source, key, known)
     names = list(vary)
     out: list[StudyDesign] = []
     seen: dict[str, dict] = {}
@@ -95,7 +96,9 @@ def mechanism_grid(source: str, vary: Mapping[str, Sequence] | Iterable[str]) ->
     return out
 
 
-def _check_key(source: str, key: str, known: Mapping[str, object]) -> None:
+def check_generator_key(source: str, key: str, known: Mapping[str, object]) -> None:
+    """InputError unless ``key`` is a numeric key of the generator ``source`` (``known``:
+    :func:`~rmin_pin.mechanism.builtins.mechanism_keys`)."""
     if key == "distal.split" and source == "rmin_torsion":
         return
     if key not in known:
@@ -175,7 +178,7 @@ def explore_mechanism(
     refs = mechanism_baselines(baselines)
     grid_hashes = [d.design_hash for d in designs]
     every = designs + [b.design for b in refs if b.design_hash not in grid_hashes]
-    study = _plain({
+    study = plain_json({
         "kind": "mechanism-grid",
         "source": source,
         "designs": grid_hashes,

@@ -45,6 +45,7 @@ __all__ = [
     "parse_objective",
     "parse_constraint",
     "search",
+    "tell_trial",
     "DEFAULT_OBJECTIVES",
 ]
 
@@ -249,7 +250,7 @@ def search(
                     asked.append((t, params, None, str(exc)))
             run([d for _, _, d, _ in asked if d is not None], f"search: generation {generation}")
             for t, params, d, error in asked:
-                trials.append(_tell(study, t, params, d, error, table, objs, cons))
+                trials.append(tell_trial(study, t, params, d, error, table, objs, cons))
             generation += 1
         pareto = [t.user_attrs["design_hash"] for t in study.best_trials]
         write_atomic(Path(out) / "search.json", json.dumps({
@@ -265,7 +266,9 @@ def search(
     return SearchResult(table.frame(), ranges, objs, cons, trials, pareto)
 
 
-def _tell(study, trial, params, design, error, table, objs, cons) -> dict:
+def tell_trial(study, trial, params, design, error, table, objs, cons) -> dict:
+    """Tell optuna the outcome of ``trial`` (the record of ``design`` in ``table``, or a
+    failure: no design, an objective without value); its row of ``search.json``."""
     with extra("study"):
         import optuna
 

@@ -24,10 +24,10 @@ from rmin_pin.robots.keys import design_keys
 from rmin_pin.robots.parameters import RobotParameters
 from rmin_pin.robots.registry import ROBOT_NAMES, design_of
 
-__all__ = ["explore", "reference_designs", "study_of"]
+__all__ = ["explore", "plain_json", "reference_designs", "study_of"]
 
 
-def _plain(value: Any) -> Any:
+def plain_json(value: Any) -> Any:
     """``value`` as plain JSON (numpy scalars as numbers, tuples as lists)."""
     return json.loads(json.dumps(value, default=lambda v: v.item() if hasattr(v, "item")
                                  else str(v)))  # fmt: skip
@@ -38,7 +38,7 @@ def study_of(kind: str, base: RobotParameters, **what: Any) -> dict:
     ``study``): ``kind`` (``"grid"``, ``"search"``), the base design's keys (not its
     name) and ``what`` (the grid, or the ranges and the sampler's settings)."""
     keys = {k: v for k, v in design_keys(base).items() if k != "name"}
-    return _plain({"kind": kind, "base": keys, **what})
+    return plain_json({"kind": kind, "base": keys, **what})
 
 
 def reference_designs() -> list[RobotParameters]:
