@@ -200,6 +200,13 @@ def test_tiny_study_writes_table_and_ratios_with_the_baseline_found_by_hash(tmp_
     k = {d.design_hash: dict(d.keys)["torsion.stiffness"] for d in study.designs}
     assert sorted(k.values()) == [1.0, 5.0]
     assert (tmp_path / "et" / "pareto.csv").is_file()
+    from rmin_pin.explore.evaluation import evaluate
+
+    one = evaluate("rmin_torsion", "workspace,safety", resolution=COARSE,
+                   overrides={"torsion.stiffness": 5.0})
+    row = df[df["design_hash"] == one["design_hash"]].iloc[0]
+    for col in ("workspace.area_m2", "safety.Co.kr_N_per_m", "safety.Sp.m_eff_kg"):
+        assert row[col] == pytest.approx(one[col], rel=1e-12)
 
 
 def test_study_resumes_and_evaluates_only_what_is_missing(tmp_path, client):

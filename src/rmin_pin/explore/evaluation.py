@@ -27,6 +27,7 @@ from rmin_pin.explore.metrics import (
     workspace_metric,
 )
 from rmin_pin.explore.settings import CONFIGURATIONS, EvaluationSettings
+from rmin_pin.mechanism.builtins import is_mechanism_source
 from rmin_pin.robots.keys import design_keys
 from rmin_pin.robots.parameters import RobotParameters
 from rmin_pin.robots.registry import design_of
@@ -112,6 +113,7 @@ def evaluate(
     resolution: float = 0.01,
     speed: float = 1.0,
     permissible_speeds: Iterable[float] = (1.0, 1.5, 2.0),
+    bodies: Iterable[str] = ("head",),
 ) -> dict:
     """Evaluate one design: a flat record (module docstring, ``docs/explore.md``).
 
@@ -119,7 +121,11 @@ def evaluate(
     ----------
     design : Design, str or path
         A design, a built-in name (``"rmin"``, ``"rmin_plus"``, ``"fivebar"``) or a
-        design file.
+        design file; or a mechanism (``"rmin_torsion"``, ``"3rrr"``, a folder, a
+        :class:`~rmin_pin.mechanism.description.Mechanism`): then the metrics are those
+        of :mod:`rmin_pin.explore.mechanism_metrics` (``workspace, safety, impact``,
+        default ``workspace, safety``), ``overrides`` the generator's keys
+        (``{"torsion.stiffness": 5.0}``) and ``bodies`` the impacts' body regions.
     metrics : str or iterable of str, optional
         Among ``workspace, statics, safety, impact, permissible, tracking``
         (:mod:`rmin_pin.explore.settings`); dependencies are added. Default: all
@@ -143,6 +149,12 @@ def evaluate(
     ParameterError
         An unknown metric or design key, or an unphysical value.
     """
+    if is_mechanism_source(design):
+        from rmin_pin.explore.mechanism_evaluation import evaluate_mechanism
+
+        assert not isinstance(design, RobotParameters)
+        return evaluate_mechanism(design, metrics or ("workspace", "safety"), keys=overrides,
+                                  resolution=resolution, speed=speed, bodies=bodies)
     settings = EvaluationSettings(
         metrics=cast("tuple[str, ...]", metrics),  # resolved by EvaluationSettings
         resolution=resolution, speed=speed,

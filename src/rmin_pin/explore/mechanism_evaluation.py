@@ -17,6 +17,7 @@ import math
 import time
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 from rmin_pin.errors import InputError
 from rmin_pin.explore.mechanism_cases import study_cases
@@ -27,7 +28,12 @@ from rmin_pin.explore.mechanism_metrics import (
     mechanism_safety_metric,
     mechanism_workspace_metric,
 )
-from rmin_pin.mechanism.builtins import builtin_mechanism, from_design, mechanism_keys
+from rmin_pin.mechanism.builtins import (
+    MECHANISM_NAMES,
+    builtin_mechanism,
+    from_design,
+    mechanism_keys,
+)
 from rmin_pin.mechanism.description import Mechanism
 from rmin_pin.mechanism.loading import load_mechanism
 from rmin_pin.robots.parameters import RobotParameters
@@ -40,6 +46,7 @@ __all__ = [
     "generator_design",
     "family_design",
     "mechanism_design",
+    "evaluate_mechanism",
     "evaluate_mechanism_design",
 ]
 
@@ -218,7 +225,7 @@ def evaluate_mechanism_design(design: StudyDesign, settings: MechanismSettings) 
 
 
 def evaluate_mechanism(
-    design: StudyDesign | str,
+    design: StudyDesign | Mechanism | str | Path,
     metrics: str | Iterable[str] = ("workspace", "safety"),
     *,
     keys: Mapping[str, object] | None = None,
@@ -226,10 +233,23 @@ def evaluate_mechanism(
     speed: float = 1.0,
     bodies: Iterable[str] = ("head",),
 ) -> dict:
-    """Evaluate one mechanism (a built-in generator's name with ``keys``, or a
-    :class:`StudyDesign`): a flat record (:func:`evaluate_mechanism_design`)."""
+    """Evaluate one mechanism: a built-in generator's name with ``keys``, a description,
+    a folder or YAML file, or a :class:`StudyDesign`; a flat record
+    (:func:`evaluate_mechanism_design`).
+
+    Raises
+    ------
+    InputError
+        An unknown metric or key, an unphysical value, keys for a mechanism read from
+        files.
+    """
     settings = MechanismSettings(tuple(metrics) if not isinstance(metrics, str) else metrics,  # type: ignore[arg-type]
                                  resolution, speed, tuple(bodies))  # fmt: skip
-    if isinstance(design, str):
+    if isinstance(design, str) and design in MECHANISM_NAMES:
         design = generator_design(design, keys)
+    elif not isinstance(design, StudyDesign):
+        if keys:
+            raise InputError(f"keys {sorted(keys)} apply to a built-in generator "
+                             f"({', '.join(MECHANISM_NAMES)}), not to {design!r}")  # fmt: skip
+        design = mechanism_design(load_mechanism(design).mechanism)
     return evaluate_mechanism_design(design, settings)
