@@ -328,3 +328,15 @@ def test_nsga2_search_over_a_generator_key_resumes_by_replaying(tmp_path, client
     assert (tmp_path / "ratios.csv").is_file()
     with pytest.raises(InputError, match="torsion.stiffness"):
         search_mechanism("rmin_torsion", ["torsion.stiffness=-1:10"], **kw)
+
+
+def test_design_keys_of_a_generator(capsys):
+    import json
+
+    assert main(["design", "--robot", "rmin_torsion", "--keys", "--set",
+                 "torsion.rest_angle=0.1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["torsion.rest_angle"] == 0.1 and out["torsion.stiffness"] == 2.0
+    assert out["mechanism_hash"] == rmin_pin.load(
+        "rmin_torsion", **{"torsion.rest_angle": 0.1}).mechanism_hash
+    assert out["proximal.mass"] == robot_parameters("rmin").legs[0][0].mass

@@ -36,11 +36,10 @@ __all__ = [
 
 
 #: The sub-commands that take ``--robot 3rrr`` / ``--mechanism FOLDER``.
-MECHANISM_COMMANDS = ("explore", "export", "gsm", "safety-map", "simulate", "stiffness", "urdf",
-                      "workspace")
+MECHANISM_COMMANDS = ("design", "explore", "export", "gsm", "safety-map", "simulate", "stiffness",
+                      "urdf", "workspace")
 #: Why each other sub-command does not (said in one line, before argparse's choices).
 _WHY_NOT = {
-    "design": "a design file holds the R-Min family's parameters (a mechanism is its URDF + YAML)",
     "impact": "the impact scenarios (Sec. 7) are the family's contact points and plant",
     "impact-campaign": "the impact scenarios (Sec. 7) are the family's contact points and plant",
     "impact-study": "the impact scenarios (Sec. 7) are the family's contact points and plant",

@@ -8,6 +8,7 @@ import json
 import sys
 
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
+from rmin_pin.cli._mechanism_args import MECHANISM_NAMES
 
 _CHECK_POINT = (0.0, -0.48)  # [m] configuration Co of Table 4
 
@@ -21,9 +22,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "its value as JSON instead. With --validate FILE, reads a design file and prints "
         "its checks (keys, values, name, hash, edited lengths, the robot and an "
         "equilibrium at P = (0, -0.48) m); exit 3 if the design has no stable "
-        "equilibrium there.",
+        "equilibrium there. For a mechanism generator (--robot rmin_torsion, 3rrr), --keys "
+        "prints its keys (SI units) with the --set values and the content hash.",
     )
-    add_design_arguments(p)
+    add_design_arguments(p, extra_choices=MECHANISM_NAMES)
     p.add_argument("--out", default=None, help="design file to write (default: print)")
     p.add_argument("--keys", action="store_true", help="print the design keys as JSON")
     p.add_argument("--validate", metavar="FILE", default=None, help="check a design file")
@@ -42,6 +44,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.validate is not None:
         return validate(args.validate)
+    if args.robot in MECHANISM_NAMES and not args.design:
+        return _mechanism_keys(args)
     design = design_from_args(args)
     if args.keys:
         print(json.dumps({"design_hash": design.design_hash, **design_keys(design)}, indent=2))
@@ -51,6 +55,23 @@ def run(args: argparse.Namespace) -> int:
         path = write_design(design, args.out)
         print(json.dumps({"design": str(path), "name": design.name,
                           "design_hash": design.design_hash}))
+    return 0
+
+
+def _mechanism_keys(args: argparse.Namespace) -> int:
+    """``--keys`` of a mechanism generator: every key, its value and the content hash."""
+    from rmin_pin.cli._mechanism_args import mechanism_keys_from_args
+    from rmin_pin.errors import InputError
+    from rmin_pin.mechanism.builtins import builtin_mechanism, mechanism_keys
+
+    if not args.keys or args.out:
+        raise InputError(f"{args.robot} is a mechanism: --keys lists its keys; its files are "
+                         f"written by rmin-pin urdf --robot {args.robot} --set KEY=VALUE")
+    given = mechanism_keys_from_args(args)
+    mech = builtin_mechanism(args.robot, given)
+    keys = {**mechanism_keys(args.robot), **given}
+    print(json.dumps({"mechanism": args.robot, "mechanism_hash": mech.mechanism_hash, **keys},
+                     indent=2))  # fmt: skip
     return 0
 
 
