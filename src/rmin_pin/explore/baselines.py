@@ -161,9 +161,16 @@ def ratio_table(frame, baselines: Sequence[Baseline]):
 
 
 def write_ratios(out: str | Path, frame, baselines: Sequence[Baseline]) -> list[Path]:
-    """``ratios.parquet`` and ``ratios.csv`` of :func:`ratio_table` (atomically)."""
+    """``ratios.parquet`` and ``ratios.csv`` of :func:`ratio_table` and
+    ``baselines.json`` (label -> content hash), atomically."""
+    import json
+
     table = ratio_table(frame, baselines)
     parquet, csv = Path(out) / "ratios.parquet", Path(out) / "ratios.csv"
+    listing = Path(out) / "baselines.json"
     atomic_write_bytes(parquet, table.to_parquet(index=False))
     atomic_write_bytes(csv, table.to_csv(index=False).encode())
-    return [parquet, csv]
+    labels = {b.label: {"design_hash": b.design_hash, "mechanism_hash": b.design.mechanism_hash,
+                        "kind": b.design.kind} for b in baselines}  # fmt: skip
+    atomic_write_bytes(listing, (json.dumps(labels, indent=1) + "\n").encode())
+    return [parquet, csv, listing]
