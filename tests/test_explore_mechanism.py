@@ -19,9 +19,10 @@ from rmin_pin.errors import InputError
 from rmin_pin.mechanism.builtins import mechanism_keys, rmin_torsion, three_rrr
 from rmin_pin.robots.registry import robot_parameters
 
-#: The built-ins' content hashes before they took keys (issue 22's numbers).
-HASH_3RRR = "f0e3932bdf7f4b63d2096a5e95486b7a1685a38a8492b5b03f35a33e9f229867"
-HASH_TORSION = "48f34ac5f4ada816549f42f9697569af81113ca1faf7f4b165a1d00fe1c615c0"
+#: The built-ins' content hashes on main without keys (issue 22's numbers and the impact
+#: configurations of issue 23 item 2), computed on main's generators before the merge.
+HASH_3RRR = "dc8f874f08bc01d971aa84ecd319cb0f064183a83fa75ff8fa66dd9aeee02984"
+HASH_TORSION = "da65d97686da1faf839b6f3014cbf6b8bc317a2410bfccc12d5c6cef5245c9dc"
 
 
 # ------------------------------------------------------------------ generator keys

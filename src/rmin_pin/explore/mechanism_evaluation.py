@@ -215,7 +215,8 @@ def evaluate_mechanism_design(design: StudyDesign, settings: MechanismSettings) 
     if settings.has("safety") or settings.has("impact"):
         checks = timed("cases", lambda: {c.name: check_case(mm, c) for c in study_cases(mm)})
         if settings.has("safety"):
-            record |= timed("safety", mechanism_safety_metric, mm, checks)
+            record |= timed("safety", mechanism_safety_metric, mm, checks, settings.bodies,
+                            settings.speed)  # fmt: skip
         if settings.has("impact"):
             record |= timed("impact", mechanism_impact_metric, mm, checks, settings.bodies,
                             settings.speed)  # fmt: skip

@@ -2,7 +2,7 @@
 
 The same conventions as :mod:`rmin_pin.explore.metrics` (dotted columns, None with a
 ``...reason`` column rather than a NaN), on the generic core (:mod:`rmin_pin.mechanism`),
-at the study's contact configurations (:mod:`rmin_pin.explore.mechanism_cases`):
+at the mechanism's contact configurations (:mod:`rmin_pin.explore.mechanism_cases`):
 
 ``workspace``
     Area of the torque-limited workspace (cells OK of
@@ -10,12 +10,13 @@ at the study's contact configurations (:mod:`rmin_pin.explore.mechanism_cases`):
     torque limit; the slice of the home orientation for a pose output) at the study's
     resolution, and the area without the limit.
 ``safety``
-    At each configuration: the equilibrium (inverse geometrico-static model by
-    continuation from home), inside the torque-limited workspace or not; the contact
-    stiffness ``kr = 1 / (n^T Jc S Jc^T n)`` (Appendix C with the controller's ``Kp``
-    of Eq. 24 on the mechanism's own reduced mass matrix) and the effective mass
-    ``m_eff = 1 / (n^T Jg M^-1 Jg^T n)``, ``Jg = Jc S_g`` (ISO/TS 15066 Annex A, motors
-    free, ``M`` of Eq. 19) along the impact direction ``n``; the largest of each.
+    At each configuration: the equilibrium (geometrico-static model by continuation
+    from home), inside the torque-limited workspace or not; at its contact point along
+    its IFMD axis ``n`` (:func:`rmin_pin.safety.mechanism_contact.assess_mechanism_contact`):
+    the contact stiffness ``kr = 1 / (n^T Jc S Jc^T n)`` (Appendix C, the controller's
+    ``Kp`` of Eq. 24 on the mechanism's own reduced mass matrix), the effective mass
+    ``m_eff`` (ISO/TS 15066 Annex A, motors free) and, per body region, Annex A's peak
+    force at the study's speed (the paper's IFMD setting, Table 3); the largest of each.
 ``impact``
     Peak force by simulation at each configuration inside the workspace, per body
     region, at the study's speed (:func:`rmin_pin.explore.mechanism_impact.peak_force`),
@@ -30,18 +31,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from rmin_pin.errors import RMinError
-from rmin_pin.explore.mechanism_cases import ContactCase
+from rmin_pin.explore.mechanism_cases import contact_region
 from rmin_pin.explore.mechanism_impact import peak_force
 from rmin_pin.explore.metrics import error_reason, finite_or_none
-from rmin_pin.mechanism.dynamics import independent_coordinates, mechanism_reduced_dynamics
-from rmin_pin.mechanism.gsm import MechanismEquilibrium, inverse_gsm
+from rmin_pin.mechanism.configurations import ContactConfiguration
+from rmin_pin.mechanism.gsm import MechanismEquilibrium, forward_gsm, inverse_gsm
 from rmin_pin.mechanism.model import MechanismModel
-from rmin_pin.mechanism.stiffness import (
-    mechanism_contact_stiffness,
-    mechanism_controller_stiffness,
-)
 from rmin_pin.mechanism.workspace import mechanism_workspace
-from rmin_pin.safety.stiffness import proportional_gain
+from rmin_pin.safety.iso15066 import transient_contact
+from rmin_pin.safety.mechanism_contact import assess_mechanism_contact, region_in_sets
 
 __all__ = [
     "CaseCheck",
@@ -62,7 +60,7 @@ class CaseCheck:
 
     Attributes
     ----------
-    case : ContactCase
+    case : ContactConfiguration
     equilibrium : MechanismEquilibrium or None
         None without equilibrium.
     max_torque : float or None
@@ -71,63 +69,61 @@ class CaseCheck:
         Stable, in the working mode, |tau| within the motor torque limit.
     reason : str or None
         Why not inside.
+    region : str
+        ``"ee"`` or ``"distal"`` (:func:`~rmin_pin.explore.mechanism_cases.contact_region`).
     """
 
-    case: ContactCase
+    case: ContactConfiguration
     equilibrium: MechanismEquilibrium | None
     max_torque: float | None
     inside: bool
     reason: str | None
+    region: str = "distal"
 
 
-def case_equilibrium(mm: MechanismModel, output) -> MechanismEquilibrium:
-    """The equilibrium at ``output``, by continuation from the home equilibrium in steps
-    of at most 1 cm (1e-2 rad), the working mode checked at the end only."""
+def case_equilibrium(mm: MechanismModel, cfg: ContactConfiguration) -> MechanismEquilibrium:
+    """The equilibrium of a configuration, by continuation from the home equilibrium in
+    steps of at most 1 cm (1e-2 rad) of the output (or of the motors, for a
+    configuration given by its motor angles), the working mode checked at the end only."""
     assert mm.home_equilibrium is not None
     eq = mm.home_equilibrium
-    a, b = eq.output, np.asarray(output, float)
+    by_output = cfg.output is not None
+    solve = inverse_gsm if by_output else forward_gsm
+    a = eq.output if by_output else eq.qa
+    b = np.asarray(cfg.output if by_output else cfg.actuated, float)
     steps = max(1, math.ceil(float(np.max(np.abs(b - a))) / _STEP))
-    for k in range(1, steps):
-        eq = inverse_gsm(mm, a + (b - a) * k / steps, guess=eq, check_working_mode=False)
-    return inverse_gsm(mm, b, guess=eq, check_working_mode=False)
+    for k in range(1, steps + 1):
+        eq = solve(mm, a + (b - a) * k / steps, guess=eq, check_working_mode=False)
+    return eq
 
 
-def check_case(mm: MechanismModel, case: ContactCase) -> CaseCheck:
-    """Where ``case`` stands for ``mm`` (:class:`CaseCheck`)."""
+def check_case(mm: MechanismModel, cfg: ContactConfiguration) -> CaseCheck:
+    """Where configuration ``cfg`` stands for ``mm`` (:class:`CaseCheck`)."""
     limit = mm.mechanism.motor_torque_limit
     try:
-        eq = case_equilibrium(mm, case.output)
+        eq = case_equilibrium(mm, cfg)
+        region = contact_region(mm, eq, cfg)
     except RMinError as exc:
-        return CaseCheck(case, None, None, False, f"no equilibrium: {error_reason(exc)}")
+        return CaseCheck(cfg, None, None, False, f"no equilibrium: {error_reason(exc)}")
     torque = eq.torque_ratio
     if eq.violations:
         why = f"outside the working mode ({', '.join(eq.violations)})"
-        return CaseCheck(case, eq, torque, False, why)
+        return CaseCheck(cfg, eq, torque, False, why, region)
     if not eq.stable:
-        return CaseCheck(case, eq, torque, False, "unstable equilibrium")
+        return CaseCheck(cfg, eq, torque, False, "unstable equilibrium", region)
     if torque > limit:
         why = f"static motor torque {torque:.3f} N m exceeds the limit {limit:g} N m"
-        return CaseCheck(case, eq, torque, False, why)
-    return CaseCheck(case, eq, torque, True, None)
+        return CaseCheck(cfg, eq, torque, False, why, region)
+    return CaseCheck(cfg, eq, torque, True, None, region)
 
 
 def contact_safety(
-    mm: MechanismModel, eq: MechanismEquilibrium, case: ContactCase
+    mm: MechanismModel, eq: MechanismEquilibrium, cfg: ContactConfiguration
 ) -> tuple[float, float]:
-    """``(kr, m_eff)`` along the case's direction at its contact point (module
+    """``(kr, m_eff)`` along the configuration's IFMD axis at its contact point (module
     docstring) [N/m, kg]."""
-    coords = independent_coordinates(mm, mm.home_q)
-    Kp = mechanism_controller_stiffness(mm, eq, proportional_gain(), coords)
-    S = mechanism_contact_stiffness(mm, eq, Kp, "output").softness
-    dyn = mechanism_reduced_dynamics(mm, coords, eq.q, np.zeros(coords.generalized.size))
-    mm.kinematics(eq.q)
-    ref = mm.output_point if not case.frame else mm.point_ref(case.frame, case.offset)
-    _, Jc = mm.point_jacobian(ref)
-    n = case.direction
-    kr = 1.0 / float(n @ (Jc @ S @ Jc.T) @ n)
-    Jg = Jc @ dyn.S
-    m_eff = 1.0 / float(n @ (Jg @ np.linalg.solve(dyn.M, Jg.T)) @ n)
-    return kr, m_eff
+    found = assess_mechanism_contact(mm, eq, cfg.point, cfg.theta_c, config=cfg.name)
+    return found.kr, found.m_eff
 
 
 def mechanism_workspace_metric(mm: MechanismModel, resolution: float) -> dict:
@@ -142,10 +138,14 @@ def mechanism_workspace_metric(mm: MechanismModel, resolution: float) -> dict:
     }
 
 
-def mechanism_safety_metric(mm: MechanismModel, checks: dict[str, CaseCheck]) -> dict:
-    """kr and m_eff at each configuration inside the workspace (module docstring)."""
+def mechanism_safety_metric(
+    mm: MechanismModel, checks: dict[str, CaseCheck], bodies: tuple[str, ...], speed: float
+) -> dict:
+    """kr, m_eff and Annex A's peak forces at each configuration inside the workspace
+    (module docstring)."""
     out: dict = {}
     krs, masses = [], []
+    regions = {b: region_in_sets(b) for b in bodies}
     for name, chk in checks.items():
         kr = m_eff = None
         reason = None if chk.inside else f"outside the torque-limited workspace: {chk.reason}"
@@ -160,9 +160,13 @@ def mechanism_safety_metric(mm: MechanismModel, checks: dict[str, CaseCheck]) ->
         masses += [m_eff] if m_eff is not None else []
         out[f"safety.{name}.inside"] = chk.inside
         out[f"safety.{name}.max_torque_Nm"] = chk.max_torque
-        out[f"safety.{name}.point"] = chk.case.point_label
+        out[f"safety.{name}.point"] = chk.case.point
         out[f"safety.{name}.kr_N_per_m"] = kr
         out[f"safety.{name}.m_eff_kg"] = m_eff
+        for body, sets in regions.items():
+            region = sets.get("ifmd", next(iter(sets.values())))
+            annex = None if m_eff is None else transient_contact(region, m_eff, speed).peak_force
+            out[f"safety.{name}.{body}.annex_a_peak_N"] = finite_or_none(annex)
         out[f"safety.{name}.reason"] = reason
     out["safety.kr_max_N_per_m"] = max(krs) if krs else None
     out["safety.m_eff_max_kg"] = max(masses) if masses else None
@@ -188,7 +192,7 @@ def mechanism_impact_metric(
                 except RMinError as exc:
                     reason = error_reason(exc)
             if force is not None:
-                worst[chk.case.region].append(force)
+                worst[chk.region].append(force)
             out[f"impact.{name}.{body}.peak_force_N"] = force
             out[f"impact.{name}.{body}.reason"] = reason
     for region, forces in worst.items():
