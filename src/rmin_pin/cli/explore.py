@@ -122,6 +122,7 @@ def _check_work(args: argparse.Namespace, base) -> None:
     """Refuse, before any record is written, a study above the bounds of
     :mod:`rmin_pin.cli._budget` (the workspace cells of every design, the steps of an
     impact) without --force."""
+    from rmin_pin.explore.baselines import DEFAULT_FAMILY_BASELINE, family_baselines
     from rmin_pin.explore.grid import design_grid, parse_vary
     from rmin_pin.explore.settings import resolve_metrics
     from rmin_pin.explore.sweep import reference_designs
@@ -129,6 +130,8 @@ def _check_work(args: argparse.Namespace, base) -> None:
 
     metrics = resolve_metrics(args.metrics)
     references = reference_designs() if args.references else []
+    references += [b.family for b in family_baselines(args.baseline or [DEFAULT_FAMILY_BASELINE])
+                   if b.family is not None]  # fmt: skip
     if args.search:  # the designs are not known yet: as many as the base
         check_designs(args.trials, args.force, f"--trials {args.trials}")
         if "workspace" in metrics:
