@@ -24,18 +24,46 @@ IMPACT_MISSING = (
 )
 
 
+_PIPELINE = "rmin_pin.impact.scenario.mechanism_run"
+
+
 def impact_available() -> bool:
     """Whether the mechanism impact pipeline is installed."""
-    return False
+    import importlib.util
+
+    try:
+        return importlib.util.find_spec(_PIPELINE) is not None
+    except ModuleNotFoundError:
+        return False
 
 
 def peak_force(mm: MechanismModel, case: ContactConfiguration, body: str, speed: float) -> float:
     """Peak force [N] of ``body`` hit at ``case``'s contact point along its IFMD axis at
-    ``speed`` [m/s], by simulation on the mechanism's tree plant.
+    ``speed`` [m/s], by simulation on the mechanism's tree plant
+    (:func:`rmin_pin.impact.scenario.mechanism_run.simulate_mechanism_impact`).
 
     Raises
     ------
     InputError
         The mechanism impact pipeline is not installed (:data:`IMPACT_MISSING`).
+    RMinError
+        The impact cannot be set up or simulated (the message says why).
     """
-    raise InputError(IMPACT_MISSING)
+    if not impact_available():
+        raise InputError(IMPACT_MISSING)
+    import importlib
+
+    run = importlib.import_module(_PIPELINE)
+    config: object = case
+    if hasattr(run, "MechanismImpactConfiguration"):  # its own record of a configuration
+        pose = case.output
+        if pose is None:
+            from rmin_pin.explore.mechanism_metrics import case_equilibrium
+
+            pose = tuple(case_equilibrium(mm, case).output)
+        config = run.MechanismImpactConfiguration(
+            case.name, tuple(pose), case.point, case.theta_e, case.theta_c, body, speed
+        )
+    scenario = run.MechanismImpactScenario(mechanism=mm.mechanism, config=config, body=body,
+                                           speed=speed)  # fmt: skip
+    return float(run.simulate_mechanism_impact(scenario, mm).peak_force)
