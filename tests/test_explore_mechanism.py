@@ -341,3 +341,23 @@ def test_design_keys_of_a_generator(capsys):
     assert out["mechanism_hash"] == rmin_pin.load(
         "rmin_torsion", **{"torsion.rest_angle": 0.1}).mechanism_hash
     assert out["proximal.mass"] == robot_parameters("rmin").legs[0][0].mass
+
+
+def test_impact_metric_of_the_five_bar_against_the_family_pipeline():
+    """The study's impact metric on the five-bar as a mechanism (its tree plant, its
+    capsules) against the family's impact pipeline on the same design (Co and Cp, head,
+    1 m/s)."""
+    from rmin_pin.explore.mechanism_evaluation import evaluate_mechanism, family_design
+    from rmin_pin.explore.mechanism_impact import impact_available
+    from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impacts
+
+    if not impact_available():
+        pytest.skip("the mechanism impact pipeline is not installed")
+    five = rmin_pin.design_of("fivebar")
+    rec = evaluate_mechanism(family_design(five), "impact")
+    family = simulate_impacts([ImpactScenario(robot=five, config=c, body="head", speed=1.0)
+                               for c in ("Co", "Cp")])  # fmt: skip
+    for c, res in zip(("Co", "Cp"), family, strict=True):
+        assert rec[f"impact.{c}.head.peak_force_N"] == pytest.approx(res.peak_force, rel=1e-4)
+    assert rec["impact.worst_N"] == max(rec[f"impact.{c}.head.peak_force_N"]
+                                        for c in ("Co", "Cp", "So", "Sp"))  # fmt: skip

@@ -85,7 +85,7 @@ class MechanismSettings:
         for m in names:
             if m not in MECHANISM_METRICS:
                 raise InputError(f"metrics: {m!r} is not a metric of a mechanism study ({known})")
-        if "impact" in names and not impact_available():
+        if "impact" in names and not impact_available():  # refused before any work
             raise InputError(IMPACT_MISSING)
         object.__setattr__(self, "metrics", tuple(m for m in MECHANISM_METRICS if m in names))
         object.__setattr__(self, "bodies", tuple(self.bodies))
