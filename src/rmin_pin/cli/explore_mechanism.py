@@ -23,20 +23,10 @@ def _refuse_family_options(args: argparse.Namespace) -> None:
                          "(a grid over --vary with --baseline)")  # fmt: skip
 
 
-def _axis_count(text: str) -> float:
-    raw = text.partition("=")[2]
-    if ":" in raw:
-        try:
-            return float(raw.split(":")[-1])
-        except ValueError:
-            return 1.0
-    return float(len([v for v in raw.split(",") if v.strip()]))
-
-
 def run_mechanism_explore(args: argparse.Namespace) -> int:
     """The grid of ``--vary`` over the generator ``--robot``, the ``--baseline`` rows,
     the table, ``pareto.csv``/``pareto.png`` and ``ratios.csv``; a JSON summary."""
-    from rmin_pin.cli.explore import _security
+    from rmin_pin.cli.explore import _axis_count, _security
     from rmin_pin.explore.mechanism_sweep import default_objectives, explore_mechanism
 
     _refuse_family_options(args)
