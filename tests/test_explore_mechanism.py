@@ -361,3 +361,15 @@ def test_impact_metric_of_the_five_bar_against_the_family_pipeline():
         assert rec[f"impact.{c}.head.peak_force_N"] == pytest.approx(res.peak_force, rel=1e-4)
     assert rec["impact.worst_N"] == max(rec[f"impact.{c}.head.peak_force_N"]
                                         for c in ("Co", "Cp", "So", "Sp"))  # fmt: skip
+
+
+def test_grid_with_fixed_keys():
+    from rmin_pin.explore.mechanism_sweep import mechanism_grid
+
+    grid = mechanism_grid("rmin_torsion", ["torsion.stiffness=1,5"], {"proximal.mass": 7.0})
+    for d, k in zip(grid, (1.0, 5.0), strict=True):
+        want = rmin_pin.load("rmin_torsion", **{"proximal.mass": 7.0, "torsion.stiffness": k})
+        assert d.design_hash == want.mechanism_hash
+        assert dict(d.keys)["proximal.mass"] == 7.0 and dict(d.keys)["torsion.stiffness"] == k
+    with pytest.raises(InputError, match="proximal.mass"):
+        mechanism_grid("rmin_torsion", ["torsion.stiffness=1,5"], {"proximal.mass": -7.0})

@@ -9,15 +9,16 @@ from pathlib import Path
 from typing import Any
 
 from rmin_pin.cli._budget import check_designs
+from rmin_pin.cli._mechanism_args import mechanism_keys_from_args
 from rmin_pin.errors import InputError
 
 __all__ = ["run_mechanism_explore"]
 
-_FAMILY_ONLY = ("references", "design", "overrides")
+_FAMILY_ONLY = ("references", "design")
 
 
 def _refuse_family_options(args: argparse.Namespace) -> None:
-    given = [f"--{o.replace('overrides', 'set')}" for o in _FAMILY_ONLY if getattr(args, o, None)]
+    given = [f"--{o}" for o in _FAMILY_ONLY if getattr(args, o, None)]
     if given:
         raise InputError(f"{', '.join(given)}: not supported for a mechanism study yet "
                          "(a grid over --vary with --baseline)")  # fmt: skip
@@ -45,7 +46,8 @@ def run_mechanism_explore(args: argparse.Namespace) -> int:
     if args.search:
         return _search(args, metrics, bodies)
     study = explore_mechanism(
-        args.robot, args.vary, metrics, args.out, baselines=args.baseline,
+        args.robot, args.vary, metrics, args.out, keys=mechanism_keys_from_args(args),
+        baselines=args.baseline,
         resolution=args.resolution, speed=args.speed, bodies=bodies,
         scheduler=args.scheduler, n_workers=args.workers, security=_security(args),
         progress=not args.no_progress,
@@ -94,7 +96,8 @@ def _search(args: argparse.Namespace, metrics: str, bodies: tuple[str, ...]) -> 
     result = search_mechanism(
         args.robot, args.vary, args.objective or None, args.constraint, metrics, args.out,
         n_trials=args.trials, population=args.population, seed=args.seed,
-        baselines=args.baseline, resolution=args.resolution, speed=args.speed, bodies=bodies,
+        keys=mechanism_keys_from_args(args), baselines=args.baseline,
+        resolution=args.resolution, speed=args.speed, bodies=bodies,
         scheduler=args.scheduler, n_workers=args.workers, security=_security(args),
         progress=not args.no_progress,
     )  # fmt: skip

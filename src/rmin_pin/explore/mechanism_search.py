@@ -47,7 +47,9 @@ from rmin_pin.mechanism.loading import load_mechanism
 __all__ = ["parse_key_range", "search_mechanism"]
 
 
-def parse_key_range(source: str, text: str) -> tuple[str, tuple[float, float]]:
+def parse_key_range(
+    source: str, text: str, keys: Mapping[str, object] | None = None
+) -> tuple[str, tuple[float, float]]:
     """``"KEY=LOW:HIGH"`` of the generator ``source``, checked at both ends and the middle.
 
     Raises
@@ -69,7 +71,7 @@ def parse_key_range(source: str, text: str) -> tuple[str, tuple[float, float]]:
     if not (math.isfinite(low) and math.isfinite(high) and low < high):
         raise InputError(f"{key} = {raw.strip()!r}: a search range needs finite LOW < HIGH")
     for v in (low, 0.5 * (low + high), high):
-        load_mechanism(generator_design(source, {key: v}).mechanism)
+        load_mechanism(generator_design(source, {**(keys or {}), key: v}).mechanism)
     return key, (low, high)
 
 
@@ -81,9 +83,9 @@ def _check_column(column: str, settings: MechanismSettings) -> None:
                      "(e.g. workspace.area_m2, safety.m_eff_max_kg)")  # fmt: skip
 
 
-def _design(source: str, params: dict) -> tuple[StudyDesign | None, str | None]:
+def _design(source: str, params: dict, keys) -> tuple[StudyDesign | None, str | None]:
     try:
-        design = generator_design(source, params)
+        design = generator_design(source, {**(keys or {}), **params})
         load_mechanism(design.mechanism)
     except RMinError as exc:
         return None, str(exc)
@@ -101,6 +103,7 @@ def search_mechanism(
     n_trials: int = 32,
     population: int = 8,
     seed: int = 0,
+    keys: Mapping[str, object] | None = None,
     baselines: Sequence[str | Path] = (),
     resolution: float = 0.01,
     speed: float = 1.0,
@@ -115,7 +118,7 @@ def search_mechanism(
 
     ``objectives`` default to :func:`rmin_pin.explore.mechanism_sweep.default_objectives`
     (the workspace area, maximised; the largest effective mass or the worst peak force,
-    minimised). The other parameters are those of
+    minimised); ``keys`` are the generator's other keys, fixed. The other parameters are those of
     :func:`rmin_pin.explore.search.search` and
     :func:`rmin_pin.explore.mechanism_sweep.explore_mechanism`.
 
@@ -135,7 +138,7 @@ def search_mechanism(
         metrics if isinstance(metrics, str) else tuple(metrics),  # type: ignore[arg-type]
         resolution, speed, tuple(bodies))  # fmt: skip
     if not isinstance(ranges, Mapping):
-        ranges = dict(parse_key_range(source, text) for text in ranges)
+        ranges = dict(parse_key_range(source, text, keys) for text in ranges)
     if not ranges:
         raise InputError("vary: empty search: give at least one range KEY=LOW:HIGH")
     ranges = {k: (float(lo), float(hi)) for k, (lo, hi) in ranges.items()}
@@ -151,7 +154,8 @@ def search_mechanism(
         raise InputError(f"trials: need n_trials >= 1 and population >= 2, got {n_trials}, "
                          f"{population}")  # fmt: skip
     refs = mechanism_baselines(baselines)
-    study_key = plain_json({"kind": "mechanism-search", "source": source, "ranges": ranges,
+    study_key = plain_json({"kind": "mechanism-search", "source": source, "keys": keys or {},
+                            "ranges": ranges,
                         "objectives": [o._asdict() for o in objs],
                         "constraints": [c._asdict() for c in cons],
                         "population": population, "seed": seed})  # fmt: skip
@@ -184,7 +188,7 @@ def search_mechanism(
             asked = []
             for t in batch:
                 params = {k: t.suggest_float(k, lo, hi) for k, (lo, hi) in ranges.items()}
-                asked.append((t, params, *_design(source, params)))
+                asked.append((t, params, *_design(source, params, keys)))
             run([d for _, _, d, _ in asked if d is not None], f"search: generation {generation}")
             for t, params, d, error in asked:
                 trials.append(tell_trial(study, t, params, d, error, table, objs, cons))

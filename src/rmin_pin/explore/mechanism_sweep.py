@@ -53,9 +53,14 @@ class MechanismStudy(NamedTuple):
     files: list[Path]
 
 
-def mechanism_grid(source: str, vary: Mapping[str, Sequence] | Iterable[str]) -> list[StudyDesign]:
+def mechanism_grid(
+    source: str,
+    vary: Mapping[str, Sequence] | Iterable[str],
+    keys: Mapping[str, object] | None = None,
+) -> list[StudyDesign]:
     """Every design of the product of ``vary``'s values of the generator ``source``'s
-    keys (the first key varies slowest), each built and loaded (checked).
+    keys (the first key varies slowest), the other ``keys`` set, each built and loaded
+    (checked).
 
     Raises
     ------
@@ -86,12 +91,12 @@ def mechanism_grid(source: str, vary: Mapping[str, Sequence] | Iterable[str]) ->
     out: list[StudyDesign] = []
     seen: dict[str, dict] = {}
     for combo in itertools.product(*(vary[k] for k in names)):
-        keys = dict(zip(names, combo, strict=True))
-        design = generator_design(source, keys)
+        point = dict(zip(names, combo, strict=True))
+        design = generator_design(source, {**(keys or {}), **point})
         if design.design_hash in seen:
-            raise InputError(f"{keys} gives the same mechanism as {seen[design.design_hash]}")
+            raise InputError(f"{point} gives the same mechanism as {seen[design.design_hash]}")
         load_mechanism(design.mechanism)  # an equilibrium at home, in the working mode
-        seen[design.design_hash] = keys
+        seen[design.design_hash] = point
         out.append(design)
     return out
 
@@ -136,6 +141,7 @@ def explore_mechanism(
     metrics: str | Iterable[str] = ("workspace", "safety"),
     out: str | Path = "explore",
     *,
+    keys: Mapping[str, object] | None = None,
     baselines: Sequence[str | Path] = (),
     resolution: float = 0.01,
     speed: float = 1.0,
@@ -156,6 +162,8 @@ def explore_mechanism(
         A built-in generator (``"rmin_torsion"``, ``"3rrr"``).
     vary : mapping or iterable of str
         ``{"torsion.stiffness": [1, 2, 5]}`` or ``["torsion.stiffness=1,2,5"]``.
+    keys : mapping, optional
+        The generator's other keys, fixed for the whole grid (``--set``).
     metrics : str or iterable of str
         Among ``workspace, safety, impact``.
     baselines : sequence of str or path
@@ -174,7 +182,7 @@ def explore_mechanism(
     settings = MechanismSettings(
         metrics if isinstance(metrics, str) else tuple(metrics),  # type: ignore[arg-type]
         resolution, speed, tuple(bodies))  # fmt: skip
-    designs = mechanism_grid(source, vary)
+    designs = mechanism_grid(source, vary, keys)
     refs = mechanism_baselines(baselines)
     grid_hashes = [d.design_hash for d in designs]
     every = designs + [b.design for b in refs if b.design_hash not in grid_hashes]
