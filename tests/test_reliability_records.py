@@ -290,6 +290,7 @@ def test_finding4_the_fivebar_baseline_is_found_by_content_hash(tmp_path):
     """Designs named ``fivebar`` (a design file's name) are designs, not the five-bar;
     the baseline is the row with the five-bar's hash."""
     from rmin_pin.cli.explore import _front
+    from rmin_pin.explore.baselines import family_baselines
 
     five = rmin_pin.design_of("fivebar").design_hash
     rmin = rmin_pin.design_of("rmin").design_hash
@@ -300,9 +301,9 @@ def test_finding4_the_fivebar_baseline_is_found_by_content_hash(tmp_path):
         "impact.ee.worst_N": [150.0, 110.0, 100.0, 180.0],
         "workspace.area_m2": [0.30, 0.35, 0.32, 0.25],
     })  # fmt: skip
-    info = _front(df, tmp_path, [])
+    info = _front(df, tmp_path, [], family_baselines(["fivebar"]))  # the default baseline
     assert info["best_compromise"] == "b" * 16  # below the five-bar, the largest area
-    assert info["below_fivebar"] == ["b" * 16, "a" * 16]  # R-Min's row is a reference
+    assert info["below_baseline"] == {"fivebar": ["b" * 16, "a" * 16]}  # R-Min: a reference
     assert info["pareto"][1] == ["a" * 16, "b" * 16]
 
 
