@@ -213,11 +213,18 @@ def test_tiny_study_writes_table_and_ratios_with_the_baseline_found_by_hash(tmp_
 def test_study_resumes_and_evaluates_only_what_is_missing(tmp_path, client):
     from rmin_pin.explore.mechanism_sweep import explore_mechanism
 
-    kw = dict(baselines=["fivebar"], resolution=COARSE, client=client, progress=False)
+    import pandas as pd
+
+    from rmin_pin.robots.naming import BUILTIN_HASHES
+
+    kw = dict(baselines=["fivebar", "rmin"], resolution=COARSE, client=client, progress=False)
     first = explore_mechanism("rmin_torsion", GRID, "safety", tmp_path, **kw)
     records = tmp_path / "records"
     stamps = {p.name: p.stat().st_mtime_ns for p in records.glob("*.json")}
-    assert len(stamps) == 3
+    assert len(stamps) == 4
+    ratios = pd.read_csv(tmp_path / "ratios.csv")  # every row over each baseline
+    assert len(ratios) == 8 and set(ratios["baseline_hash"]) == {BUILTIN_HASHES["fivebar"],
+                                                                 BUILTIN_HASHES["rmin"]}
     lost = sorted(stamps)[0]
     (records / lost).unlink()  # a run killed before this record
     again = explore_mechanism("rmin_torsion", GRID, "safety", tmp_path, **kw)
