@@ -211,10 +211,9 @@ def test_tiny_study_writes_table_and_ratios_with_the_baseline_found_by_hash(tmp_
 
 
 def test_study_resumes_and_evaluates_only_what_is_missing(tmp_path, client):
-    from rmin_pin.explore.mechanism_sweep import explore_mechanism
-
     import pandas as pd
 
+    from rmin_pin.explore.mechanism_sweep import explore_mechanism
     from rmin_pin.robots.naming import BUILTIN_HASHES
 
     kw = dict(baselines=["fivebar", "rmin"], resolution=COARSE, client=client, progress=False)
