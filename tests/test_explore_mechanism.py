@@ -259,11 +259,11 @@ def test_bad_studies_fail_before_any_work(tmp_path, vary, culprit):
     assert not out.exists()
 
 
-def test_impact_without_the_pipeline_is_refused_in_one_line(tmp_path, capsys):
-    from rmin_pin.explore.mechanism_impact import impact_available
+def test_impact_without_the_pipeline_is_refused_in_one_line(tmp_path, capsys, monkeypatch):
+    import importlib
 
-    if impact_available():
-        pytest.skip("the mechanism impact pipeline is installed")
+    evaluation = importlib.import_module("rmin_pin.explore.mechanism_evaluation")
+    monkeypatch.setattr(evaluation, "impact_available", lambda: False)  # an install without it
     argv = ["explore", "--robot", "rmin_torsion", "--vary", "torsion.stiffness=1,2",
             "--metrics", "workspace,safety,impact", "--baseline", "fivebar", "--out",
             str(tmp_path / "never")]

@@ -51,19 +51,11 @@ def peak_force(mm: MechanismModel, case: ContactConfiguration, body: str, speed:
     """
     if not impact_available():
         raise InputError(IMPACT_MISSING)
-    import importlib
+    from rmin_pin.impact.scenario.mechanism_run import (
+        MechanismImpactScenario,
+        simulate_mechanism_impact,
+    )
 
-    run = importlib.import_module(_PIPELINE)
-    config: object = case
-    if hasattr(run, "MechanismImpactConfiguration"):  # its own record of a configuration
-        pose = case.output
-        if pose is None:
-            from rmin_pin.explore.mechanism_metrics import case_equilibrium
-
-            pose = tuple(case_equilibrium(mm, case).output)
-        config = run.MechanismImpactConfiguration(
-            case.name, tuple(pose), case.point, case.theta_e, case.theta_c, body, speed
-        )
-    scenario = run.MechanismImpactScenario(mechanism=mm.mechanism, config=config, body=body,
-                                           speed=speed)  # fmt: skip
-    return float(run.simulate_mechanism_impact(scenario, mm).peak_force)
+    scenario = MechanismImpactScenario(mechanism=mm.mechanism, config=case, body=body,
+                                       speed=speed)  # fmt: skip
+    return float(simulate_mechanism_impact(scenario, mm).peak_force)
