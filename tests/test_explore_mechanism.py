@@ -379,3 +379,20 @@ def test_grid_with_fixed_keys():
         assert dict(d.keys)["proximal.mass"] == 7.0 and dict(d.keys)["torsion.stiffness"] == k
     with pytest.raises(InputError, match="proximal.mass"):
         mechanism_grid("rmin_torsion", ["torsion.stiffness=1,5"], {"proximal.mass": -7.0})
+
+
+def test_mechanism_front_keeps_complete_rows_only():
+    """Hand-made table: the largest area (maximised) against the worst force (minimised);
+    a worst force over fewer simulated configurations stays off the front."""
+    import pandas as pd
+
+    from rmin_pin.explore.mechanism_sweep import mechanism_front
+
+    frame = pd.DataFrame({
+        "design_hash": ["a", "b", "c", "d", "e"],
+        "workspace.area_m2": [0.40, 0.41, 0.45, 0.39, 0.42],
+        "impact.worst_N": [200.0, 250.0, 100.0, 260.0, None],
+        "impact.n_simulated": [4, 4, 2, 4, 0],
+    })  # fmt: skip
+    front = mechanism_front(frame, [("workspace.area_m2", True), ("impact.worst_N", False)])
+    assert list(front["design_hash"]) == ["b", "a"]  # d is dominated by a; c incomplete

@@ -77,7 +77,7 @@ def run_mechanism_explore(args: argparse.Namespace) -> int:
         "resolution_m": args.resolution,
         "baselines": {b.label: b.design_hash for b in study.baselines},
         "files": files,
-        "table": df[["design_hash", "name", *columns]].to_dict("records"),
+        "table": json.loads(df[["design_hash", "name", *columns]].to_json(orient="records")),
     }
     print(json.dumps(summary, indent=2, default=str))
     return 0

@@ -31,7 +31,7 @@ from rmin_pin.explore.mechanism_evaluation import (
     evaluate_mechanism_design,
     generator_design,
 )
-from rmin_pin.explore.pareto import non_dominated
+from rmin_pin.explore.pareto import complete_rows, non_dominated
 from rmin_pin.explore.sweep import plain_json
 from rmin_pin.explore.table import ResultTable
 from rmin_pin.files import atomic_write_text, directory_lock
@@ -127,10 +127,14 @@ def default_objectives(settings: MechanismSettings) -> list[tuple[str, bool]]:
 
 def mechanism_front(frame, objectives: Sequence[tuple[str, bool]]):
     """The non-dominated rows of ``frame`` for ``objectives`` (``(column, maximise)``),
-    sorted by the first; rows with a missing objective are never on it."""
+    sorted by the first, among the complete rows (:func:`rmin_pin.explore.pareto.complete_rows`:
+    a worst force over fewer simulated configurations is not comparable); rows with a
+    missing objective are never on it."""
+    ok = complete_rows(frame, [c for c, _ in objectives])
     values = np.column_stack([
         (-1.0 if up else 1.0) * frame[c].astype(float).to_numpy() for c, up in objectives
     ])  # fmt: skip
+    values[~ok] = np.nan
     front = frame[non_dominated(values)]
     return front.sort_values(objectives[0][0], ascending=not objectives[0][1])
 
