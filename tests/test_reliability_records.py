@@ -210,8 +210,9 @@ def test_finding2_two_concurrent_cli_runs_never_both_succeed(tmp_path):
     (err,) = [e for rc, e in results if rc]
     assert len(err.strip().splitlines()) == 1 and str(out) in err
     assert "in use by another run (pid" in err or "holds another study" in err
-    table = pd.read_csv(out / "results.csv")
-    assert len(table) == 2 and len(list((out / "records").glob("*.json"))) == 2
+    table = pd.read_csv(out / "results.csv")  # the grid of 2 and the default baseline
+    assert len(table) == 3 and len(list((out / "records").glob("*.json"))) == 3
+    assert rmin_pin.design_of("fivebar").design_hash in set(table["design_hash"])
 
 
 # ------------------------------------------------------------ 3. races
