@@ -36,8 +36,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_mechanism_arguments(p)
     p.add_argument("--baseline", action="append", default=[], metavar="NAME|FILE|FOLDER",
                    help="a reference design (fivebar, rmin, rmin_plus, rmin_torsion, 3rrr, a "
-                   "design .toml or a mechanism folder; repeatable); default fivebar for the "
-                   "R-Min family, none for a mechanism")
+                   "design .toml or a mechanism folder; repeatable): fivebar for the R-Min "
+                   "family if none is given, none for a mechanism")
     p.add_argument("--bodies", default="head",
                    help="body regions of a mechanism's impacts (comma list)")
     p.add_argument(
@@ -52,8 +52,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--metrics",
         default=None,
         help="comma list of workspace, statics, safety, impact, permissible, tracking "
-        "(default all but permissible); for a mechanism of workspace, safety, impact "
-        "(default workspace,safety)",
+        "(default: all but permissible; for a mechanism: workspace, safety, impact, "
+        "workspace,safety if not given)",
     )
     p.add_argument("--resolution", type=float, default=0.01, help="workspace cell [m]")
     p.add_argument("--speed", type=float, default=1.0, help="ve(tc) of the impacts [m/s]")
