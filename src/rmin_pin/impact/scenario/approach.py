@@ -297,8 +297,7 @@ def initial_qg(robot: Robot, ref: MotorReference) -> np.ndarray:
     """``qg`` of the first reference sample (the quasi-static equilibrium at rest)."""
     if not isinstance(robot, Robot):
         return robot.initial_qg(ref)
-    qa, qd = ref.qa[0], ref.qd[0]
-    return np.array([qa[0], qa[1], qd[0], qd[2]]) if robot.underactuated else qa.copy()
+    return robot.layout.generalized_from_statics(ref.qa[0], ref.qd[0])
 
 
 def settle_controller(ctl: ComputedTorqueController, plant, qg: np.ndarray) -> bool:
