@@ -45,6 +45,7 @@ __all__ = [
     "parse_objective",
     "parse_constraint",
     "search",
+    "tell_trial",
     "DEFAULT_OBJECTIVES",
 ]
 
@@ -147,6 +148,7 @@ def search(
     speed: float = 1.0,
     permissible_speeds: Iterable[float] = (1.0, 1.5, 2.0),
     references: bool = False,
+    baselines: Sequence[RobotParameters] = (),
     scheduler: str | None = None,
     n_workers: int | None = None,
     security=None,
@@ -171,7 +173,9 @@ def search(
     n_trials, population, seed : int
         Designs evaluated, NSGA-II population size, seed of the sampler.
     references : bool
-        Also evaluate the paper's three robots (not part of the search). The other
+        Also evaluate the paper's three robots (not part of the search).
+    baselines : sequence of RobotParameters
+        Reference designs, evaluated too (not part of the search). The other
         parameters are those of :func:`rmin_pin.explore.sweep.explore`.
 
     Raises
@@ -229,8 +233,9 @@ def search(
                 )
             evaluate_on(live[0], designs, table, progress, label)
 
-        if references:
-            run(reference_designs(), "search: references")
+        others = [*(reference_designs() if references else []), *baselines]
+        if others:
+            run(others, "search: references and baselines")
         generation = 0
         while len(trials) < n_trials:
             batch = [study.ask() for _ in range(min(population, n_trials - len(trials)))]
@@ -245,7 +250,7 @@ def search(
                     asked.append((t, params, None, str(exc)))
             run([d for _, _, d, _ in asked if d is not None], f"search: generation {generation}")
             for t, params, d, error in asked:
-                trials.append(_tell(study, t, params, d, error, table, objs, cons))
+                trials.append(tell_trial(study, t, params, d, error, table, objs, cons))
             generation += 1
         pareto = [t.user_attrs["design_hash"] for t in study.best_trials]
         write_atomic(Path(out) / "search.json", json.dumps({
@@ -261,7 +266,9 @@ def search(
     return SearchResult(table.frame(), ranges, objs, cons, trials, pareto)
 
 
-def _tell(study, trial, params, design, error, table, objs, cons) -> dict:
+def tell_trial(study, trial, params, design, error, table, objs, cons) -> dict:
+    """Tell optuna the outcome of ``trial`` (the record of ``design`` in ``table``, or a
+    failure: no design, an objective without value); its row of ``search.json``."""
     with extra("study"):
         import optuna
 

@@ -24,10 +24,10 @@ from rmin_pin.robots.keys import design_keys
 from rmin_pin.robots.parameters import RobotParameters
 from rmin_pin.robots.registry import ROBOT_NAMES, design_of
 
-__all__ = ["explore", "reference_designs", "study_of"]
+__all__ = ["explore", "plain_json", "reference_designs", "study_of"]
 
 
-def _plain(value: Any) -> Any:
+def plain_json(value: Any) -> Any:
     """``value`` as plain JSON (numpy scalars as numbers, tuples as lists)."""
     return json.loads(json.dumps(value, default=lambda v: v.item() if hasattr(v, "item")
                                  else str(v)))  # fmt: skip
@@ -38,7 +38,7 @@ def study_of(kind: str, base: RobotParameters, **what: Any) -> dict:
     ``study``): ``kind`` (``"grid"``, ``"search"``), the base design's keys (not its
     name) and ``what`` (the grid, or the ranges and the sampler's settings)."""
     keys = {k: v for k, v in design_keys(base).items() if k != "name"}
-    return _plain({"kind": kind, "base": keys, **what})
+    return plain_json({"kind": kind, "base": keys, **what})
 
 
 def reference_designs() -> list[RobotParameters]:
@@ -57,6 +57,7 @@ def explore(
     speed: float = 1.0,
     permissible_speeds: Iterable[float] = (1.0, 1.5, 2.0),
     references: bool = False,
+    baselines: Sequence[RobotParameters] = (),
     scheduler: str | None = None,
     n_workers: int | None = None,
     security=None,
@@ -83,6 +84,9 @@ def explore(
         Settings of the metrics (:class:`EvaluationSettings`).
     references : bool
         Also evaluate the paper's three robots (rows after the grid).
+    baselines : sequence of RobotParameters
+        Reference designs the study is compared with (rows after the grid, found by
+        their ``design_hash``: :mod:`rmin_pin.explore.baselines`).
     scheduler : str, optional
         Dask scheduler address; default ``DASK_SCHEDULER_ADDRESS``, else a local
         cluster on 127.0.0.1 (:func:`rmin_pin.explore.cluster.dask_client`).
@@ -118,9 +122,10 @@ def explore(
     if vary is not None and not isinstance(vary, Mapping):
         vary = dict(parse_vary(text, base) for text in vary)
     designs = [p.design for p in design_grid(base, vary or {})]
-    if references:
-        designs += [d for d in reference_designs() if d.design_hash not in
-                    {x.design_hash for x in designs}]
+    others = [*(reference_designs() if references else []), *baselines]
+    for d in others:
+        if d.design_hash not in {x.design_hash for x in designs}:
+            designs.append(d)
     study = study_of("grid", base, grid={k: list(v) for k, v in (vary or {}).items()})
     with directory_lock(out):  # before the first write: two runs never share a folder
         table = ResultTable(out, settings, study)
