@@ -24,7 +24,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 import rmin_pin
-from rmin_pin.explore.cluster import dask_client
+from rmin_pin.executor import dask_client
 from rmin_pin.statics.workspace import compute_workspace
 
 SPRINGS = np.linspace(50.0, 400.0, 8).tolist()  # [N/m]

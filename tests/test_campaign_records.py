@@ -15,10 +15,10 @@ from pathlib import Path
 
 import pytest
 
+from rmin_pin.executor import check_processes
 from rmin_pin.files import OutputError, atomic_write_text
 from rmin_pin.impact.scenario.run import ImpactScenario
 from rmin_pin.impact.studies.campaign import run_campaign, run_permissible
-from rmin_pin.impact.studies.pool import check_processes
 from rmin_pin.impact.studies.records import digest, read_record, write_record
 
 SCENARIO = ImpactScenario("fivebar", "Cp", "head", 1.0, t_after=0.03)
@@ -170,7 +170,7 @@ def test_workers_stop_when_the_parent_is_killed(tmp_path):
     script.write_text(textwrap.dedent(
         """
         import os, sys, time
-        from rmin_pin.impact.studies.pool import orphan_safe_pool
+        from rmin_pin.executor import orphan_safe_pool
 
         def busy(_):
             time.sleep(120)

@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 import rmin_pin
-from rmin_pin.explore.cluster import dask_client
+from rmin_pin.executor import dask_client
 
 psutil = pytest.importorskip("psutil")
 distributed = pytest.importorskip("distributed")

@@ -36,6 +36,10 @@ LAYERS = (
     "errors",
     "files",
     "stored",
+    # where parallel jobs run (Dask client, LocalCluster, process pool): below statics
+    # (the workspace), impact (the campaign) and explore, which all use it; it imports
+    # only errors
+    "executor",
     "robots",
     "core",
     "statics",

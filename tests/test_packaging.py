@@ -211,7 +211,7 @@ for m in pkgutil.walk_packages(rmin_pin.__path__, "rmin_pin."):
     except MissingExtraError as exc:
         skipped.append((m.name, str(exc)))
 print(skipped)
-from rmin_pin.explore.cluster import scheduler_address
+from rmin_pin.executor import scheduler_address
 try:
     scheduler_address()
 except MissingExtraError as exc:

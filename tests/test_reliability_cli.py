@@ -35,7 +35,7 @@ from rmin_pin.errors import (
     ParameterError,
     WorkspaceError,
 )
-from rmin_pin.impact.studies.pool import MAX_PROCESSES
+from rmin_pin.executor import MAX_PROCESSES
 
 
 def _one_error(capsys, command: str) -> str:
@@ -154,7 +154,7 @@ def test_explore_worker_count_out_of_range_is_refused(tmp_path, capsys, workers)
 
 @pytest.mark.parametrize("n", [-2, 0, 1000])
 def test_the_library_cluster_refuses_bad_worker_counts(n):
-    from rmin_pin.explore.cluster import dask_client
+    from rmin_pin.executor import dask_client
 
     with pytest.raises(ValueError, match=r"n_workers must be an integer in \[1, "):
         with dask_client(None, n_workers=n):

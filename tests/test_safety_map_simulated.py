@@ -116,7 +116,7 @@ def test_other_speed_is_other_settings(rmin, sm, tmp_path, monkeypatch):
 
 def test_on_dask_equals_in_process(rmin, sm, tmp_path):
     """Two cells on a one-worker local Dask cluster give the rows of this process."""
-    from rmin_pin.explore.cluster import dask_client
+    from rmin_pin.executor import dask_client
 
     c = smc.simulated_cells(sm, 3)[:2]
     local = smc.simulated_map(rmin, sm, tmp_path / "a", cells=c, speed=0.8)

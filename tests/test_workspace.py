@@ -176,8 +176,9 @@ def test_bad_input(tmp_path):
     robot = rmin_pin.load("fivebar")
     with pytest.raises(ValueError, match="resolution"):
         compute_workspace(robot, 0.0, progress=False)
-    with pytest.raises(ValueError, match="processes"):
-        compute_workspace(robot, COARSE, processes=3, progress=False)
+    for processes in (0, -2, 1.5):
+        with pytest.raises(ValueError, match=r"processes must be an integer in \[1, "):
+            compute_workspace(robot, COARSE, processes=processes, progress=False)
     with pytest.raises(ValueError, match="torque"):
         compute_workspace(robot, COARSE, torque_limit=-1.0, progress=False)
     with pytest.raises(ValueError, match="method"):

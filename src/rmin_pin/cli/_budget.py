@@ -5,7 +5,7 @@ A command that would build more than :data:`MAX_CELLS` workspace cells in one ma
 simulation, or draw a figure above :data:`MAX_DPI`, refuses with one line naming its
 estimate and the bound (:class:`rmin_pin.errors.WorkBoundError`, exit code 2), unless
 ``--force`` is given. Worker counts are integers in ``[1, MAX_PROCESSES]``
-(:data:`rmin_pin.impact.studies.pool.MAX_PROCESSES`, four per core).
+(:data:`rmin_pin.executor.MAX_PROCESSES`, four per core).
 
 The estimates come from the arguments and the design only (no grid is allocated, no
 simulation started): cells from :func:`rmin_pin.statics.workspace.grid_shape`, steps
@@ -66,7 +66,7 @@ def add_force_argument(p: argparse.ArgumentParser) -> None:
 
 def workers(text: str) -> int:
     """argparse type of a worker count: an integer in ``[1, MAX_PROCESSES]``."""
-    from rmin_pin.impact.studies.pool import MAX_PROCESSES
+    from rmin_pin.executor import MAX_PROCESSES
 
     try:
         n = int(text)

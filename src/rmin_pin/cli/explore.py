@@ -13,7 +13,7 @@ from rmin_pin.cli._budget import workers as _workers
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
 from rmin_pin.cli._figure_args import add_figure_arguments
 from rmin_pin.errors import InputError, extra
-from rmin_pin.impact.studies.pool import MAX_PROCESSES
+from rmin_pin.executor import MAX_PROCESSES
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from rmin_pin.cli._budget import add_force_argument, check_impacts, workers
 from rmin_pin.cli._figure_args import add_figure_arguments
-from rmin_pin.impact.studies.pool import MAX_PROCESSES
+from rmin_pin.executor import MAX_PROCESSES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -35,10 +35,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from rmin_pin.executor import check_processes
     from rmin_pin.files import atomic_write_text
     from rmin_pin.impact.studies.analysis import markdown_summary
     from rmin_pin.impact.studies.campaign import SPEEDS, paper_scenarios, run_study
-    from rmin_pin.impact.studies.pool import check_processes
 
     check_processes(args.processes, "--processes")
 

@@ -8,8 +8,8 @@ import argparse
 from pathlib import Path
 
 from rmin_pin.cli._budget import add_force_argument, check_impacts, workers
+from rmin_pin.executor import MAX_PROCESSES
 from rmin_pin.impact.contact.ifmd import BODY_PARTS
-from rmin_pin.impact.studies.pool import MAX_PROCESSES
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 from rmin_pin.robots.registry import ROBOT_NAMES
 
@@ -69,8 +69,8 @@ def _list_options(options) -> None:
 def run(args: argparse.Namespace) -> int:
     import sys
 
+    from rmin_pin.executor import check_processes
     from rmin_pin.impact.studies.model_study import run_model_study, select_options, study_plan
-    from rmin_pin.impact.studies.pool import check_processes
 
     check_processes(args.processes, "--processes")
     if not args.no_combination:  # its table needs pandas: say so before the runs

@@ -223,7 +223,7 @@ def _simulated_maps(args, robots, maps, out: Path) -> dict:
     simulated_over_annex_a_<robot>.png."""
     import matplotlib.pyplot as plt
 
-    from rmin_pin.explore.cluster import dask_client
+    from rmin_pin.executor import dask_client
     from rmin_pin.impact.studies.safety_map_checks import simulated_map
     from rmin_pin.safety.safety_map_table import write_table
     from rmin_pin.viz.plots_safety_map import plot_simulated_over_annex_a

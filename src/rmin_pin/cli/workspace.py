@@ -7,7 +7,7 @@ import json
 import math
 from pathlib import Path
 
-from rmin_pin.cli._budget import add_force_argument, check_cells
+from rmin_pin.cli._budget import add_force_argument, check_cells, workers
 from rmin_pin.cli._design_args import add_design_arguments, robot_from_args
 from rmin_pin.cli._figure_args import add_figure_arguments
 from rmin_pin.cli._mechanism_args import (
@@ -57,7 +57,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="unlimited motor torques (Fig. 6(a), (b))",
     )
     p.add_argument("--resolution", type=float, default=0.005, help="grid step [m]")
-    p.add_argument("--processes", type=int, choices=(1, 2), default=2)
+    p.add_argument("--processes", type=workers, default=2,
+                   help="local worker processes for the strips of a map (default 2; the "
+                   "same map for every count)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="address of a Dask scheduler: the strips of the maps run on that "
+                   "cluster (needs the 'study' extra; default: --processes on this machine)")
     p.add_argument("--out", default="workspace", help="output directory")
     p.add_argument(
         "--paper-figures",
@@ -95,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
     from rmin_pin.core.loading import load
+    from rmin_pin.executor import open_executor
     from rmin_pin.statics.workspace import compute_workspace
     from rmin_pin.viz.plots_workspace import (
         plot_boundary_decomposition,
@@ -114,7 +120,9 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     kw = dict(resolution=args.resolution, processes=args.processes, progress=not args.no_progress)
     names = tuple(r.name for r in robots)
-    maps = {r.name: compute_workspace(r, **kw) for r in robots}
+    with open_executor(args.processes, scheduler=args.scheduler, local="pool",
+                       name="--processes") as executor:  # one executor for every map
+        maps = {r.name: compute_workspace(r, executor=executor, **kw) for r in robots}
     summaries = {}
     for robot, (key, free) in zip(robots, maps.items(), strict=True):
         name = file_stem(free.design) if free.design is not None else sanitised(key)

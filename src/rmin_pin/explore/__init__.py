@@ -5,7 +5,8 @@
 - :mod:`~rmin_pin.explore.evaluation`: one design evaluated, a flat record;
 - :mod:`~rmin_pin.explore.grid`: grids of designs (``KEY=START:STOP:COUNT``, lists);
 - :mod:`~rmin_pin.explore.table`: the resumable results folder (Parquet, CSV);
-- :mod:`~rmin_pin.explore.cluster`: Dask client (local cluster on 127.0.0.1 by default);
+- :mod:`~rmin_pin.explore.cluster`: designs as Dask tasks on the client of
+  :func:`rmin_pin.executor.dask_client` (local cluster on 127.0.0.1 by default);
 - :mod:`~rmin_pin.explore.sweep`: grid sweeps (:func:`explore`);
 - :mod:`~rmin_pin.explore.search`: multi-objective search (NSGA-II, optuna);
 - :mod:`~rmin_pin.explore.pareto`: non-dominated designs.

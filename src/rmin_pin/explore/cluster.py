@@ -1,14 +1,9 @@
 """Evaluations as Dask tasks: a local cluster by default, any Dask scheduler otherwise.
 
-:func:`dask_client` gives a :class:`distributed.Client`:
-
-* with a scheduler address (argument, or Dask's ``scheduler-address`` setting, i.e.
-  the environment variable ``DASK_SCHEDULER_ADDRESS``), a client of that cluster,
-  with Dask's security settings (TLS: ``tls://`` addresses and the
-  ``distributed.comm.tls`` configuration, or an explicit
-  :class:`distributed.Security`);
-* without one, a :class:`distributed.LocalCluster` of worker *processes* (one thread
-  each) whose scheduler, workers, nannies and dashboard listen on 127.0.0.1 only.
+The client comes from :func:`rmin_pin.executor.dask_client` (the one helper of the
+package's parallel jobs, :mod:`rmin_pin.executor`): with a scheduler address (argument,
+or ``DASK_SCHEDULER_ADDRESS``) a client of that cluster, else a
+:class:`distributed.LocalCluster` of worker processes listening on 127.0.0.1 only.
 
 :func:`evaluate_on` submits one task per design (the task receives the design and the
 settings, never a robot), stores each record in the :class:`ResultTable` as soon as
@@ -18,12 +13,9 @@ scheduler and workers on several machines.
 
 from __future__ import annotations
 
-import contextlib
-import logging
-import os
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 
 from rmin_pin.errors import extra
 from rmin_pin.explore.evaluation import evaluate_design
@@ -31,78 +23,7 @@ from rmin_pin.explore.settings import EvaluationSettings
 from rmin_pin.explore.table import ResultTable
 from rmin_pin.robots.parameters import RobotParameters
 
-__all__ = ["LOCALHOST", "scheduler_address", "dask_client", "evaluate_on", "task_key"]
-
-LOCALHOST = "127.0.0.1"
-
-
-def scheduler_address(scheduler: str | None = None) -> str | None:
-    """``scheduler``, else Dask's ``scheduler-address`` setting (``DASK_SCHEDULER_ADDRESS``)."""
-    if scheduler:
-        return scheduler
-    with extra("study"):
-        import dask
-
-    return dask.config.get("scheduler-address", None) or None
-
-
-@contextlib.contextmanager
-def dask_client(
-    scheduler: str | None = None,
-    *,
-    n_workers: int | None = None,
-    security=None,
-    silence_logs: int = logging.WARNING,
-) -> Iterator:
-    """A Dask client for a design study, closed (with its local cluster) on exit.
-
-    Parameters
-    ----------
-    scheduler : str, optional
-        ``tcp://HOST:8786`` or ``tls://HOST:8786``; default Dask's
-        ``scheduler-address`` setting, else a local cluster.
-    n_workers : int, optional
-        Workers of the local cluster (default: the number of cores).
-    security : distributed.Security, optional
-        TLS settings; default those of Dask's configuration.
-    silence_logs : int
-        Log level of the local cluster's processes.
-    """
-    with extra("study"):
-        from distributed import Client, LocalCluster
-
-    address = scheduler_address(scheduler)
-    if address:
-        kw = {} if security is None else {"security": security}
-        client = Client(address, **kw)
-        try:
-            yield client
-        finally:
-            client.close()
-        return
-    from rmin_pin.impact.studies.pool import check_processes
-
-    if n_workers is None:
-        n_workers = os.cpu_count() or 1
-    check_processes(n_workers, "n_workers")  # 0 or -2 is no "all cores", nor a hang
-    cluster = LocalCluster(
-        n_workers=n_workers,
-        threads_per_worker=1,
-        processes=True,
-        host=LOCALHOST,
-        dashboard_address=f"{LOCALHOST}:0",
-        worker_dashboard_address=f"{LOCALHOST}:0",
-        silence_logs=silence_logs,
-        **({} if security is None else {"security": security}),
-    )
-    try:
-        client = Client(cluster)
-        try:
-            yield client
-        finally:
-            client.close()
-    finally:
-        cluster.close()
+__all__ = ["evaluate_on", "task_key"]
 
 
 def task_key(design: RobotParameters, settings: EvaluationSettings) -> str:

@@ -27,7 +27,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple, cast
 
 from rmin_pin.errors import ParameterError, extra
-from rmin_pin.explore.cluster import dask_client, evaluate_on
+from rmin_pin.executor import dask_client
+from rmin_pin.explore.cluster import evaluate_on
 from rmin_pin.explore.grid import check_keys, parse_range
 from rmin_pin.explore.settings import METRICS, EvaluationSettings
 from rmin_pin.explore.table import ResultTable, write_atomic

@@ -15,7 +15,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, cast
 
-from rmin_pin.explore.cluster import dask_client, evaluate_on
+from rmin_pin.executor import dask_client
+from rmin_pin.explore.cluster import evaluate_on
 from rmin_pin.explore.grid import design_grid, parse_vary
 from rmin_pin.explore.settings import EvaluationSettings
 from rmin_pin.explore.table import ResultTable
@@ -85,7 +86,7 @@ def explore(
         Also evaluate the paper's three robots (rows after the grid).
     scheduler : str, optional
         Dask scheduler address; default ``DASK_SCHEDULER_ADDRESS``, else a local
-        cluster on 127.0.0.1 (:func:`rmin_pin.explore.cluster.dask_client`).
+        cluster on 127.0.0.1 (:func:`rmin_pin.executor.dask_client`).
     n_workers : int, optional
         Workers of the local cluster (default the number of cores).
     security : distributed.Security, optional

@@ -7,7 +7,7 @@
   a scenario is, the approach, the plants and the closed loop, the modelling options, the
   run (:mod:`rmin_pin.impact.scenario.run`), its result and saved files, the MuJoCo peer;
 - :mod:`rmin_pin.impact.studies`: studies over many scenarios: the permissible speed, the
-  campaign of Sec. 5.2.2 and its analysis (Sec. 5.3), its records and process pool, the
+  campaign of Sec. 5.2.2 and its analysis (Sec. 5.3), its records, the
   model-form study (issue 18) and the safety maps checked by simulation.
 
 The names most used are importable from here.

@@ -15,9 +15,17 @@ number of inside cells times ``h^2``.
 
 Continuation
 ------------
-The grid is split at x = 0 into two halves computed independently (in two processes
-when ``processes=2``; the robots are mirror symmetric, so each half has its own seed
-and the results do not depend on the number of processes). In each half:
+The grid is split into strips of :data:`STRIP_COLUMNS` columns, mirror images of each
+other about x = 0 (the columns x >= 0 from x = 0 outwards, the columns x < 0 from
+x = -h outwards), computed independently: the right strips from the seed point, the
+left ones from its mirror image. The strips are fixed by the grid alone, so the result
+does not depend on where or on how many workers they run: in this process
+(``processes=1``), on a local process pool, or as tasks of any Dask cluster
+(``executor=``, :mod:`rmin_pin.executor`, the executor of ``explore`` and of the impact
+campaign). The split changes no area: the R-Min, R-Min+ and five-bar maps at 5 mm to
+5 cm have the codes of the two-halves split of earlier versions (a test checks it at
+1 and 2 cm); the equilibria differ by the Newton tolerance (~1e-10 rad), as they do
+between two orders of a fill. In each strip:
 
 1. the cell nearest to the seed point (default (0, -0.48) m, inside the workspace of
    every built-in robot) is solved cold (working-mode guess of Fig. 2(a));
@@ -86,12 +94,13 @@ import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from rmin_pin.core.robot import Robot
 from rmin_pin.errors import InputError, SavedResultError, WorkspaceError
+from rmin_pin.executor import Executor, check_processes, use_executor
 from rmin_pin.robots.embedded import design_from_record, design_record, record_digest
 from rmin_pin.robots.parameters import RobotParameters
 from rmin_pin.statics.continuation import (
@@ -105,11 +114,6 @@ from rmin_pin.statics.continuation import (
     solve_grid,
 )
 
-if TYPE_CHECKING:
-    from multiprocessing.sharedctypes import Synchronized
-
-    from rmin_pin.robots.parameters import RobotParameters
-
 __all__ = [
     "Exclusion",
     "VIOLATION_LABELS",
@@ -118,6 +122,8 @@ __all__ = [
     "workspace_grid",
     "grid_shape",
     "compute_workspace",
+    "strips",
+    "STRIP_COLUMNS",
     "mirror_code",
     "DEFAULT_SEED_POINT",
 ]
@@ -358,29 +364,26 @@ def _in_reach(robot: Robot, x: np.ndarray, z: np.ndarray) -> np.ndarray:
 
 
 # ------------------------------------------------------------- computation
-def _solve_half(args, tick=None) -> GridResult:
-    params, urdf, sidecar, x, z, reach, seed, cold_fill, method, screen = args
+#: Columns of a strip, the unit of work of :func:`compute_workspace` (module notes): 16
+#: keeps every exclusion code of the built-in maps at 5 mm to 5 cm (12 moves one cause).
+STRIP_COLUMNS = 16
+
+
+def strips(x: np.ndarray, resolution: float) -> list[slice]:
+    """The column slices of the strips of a grid with columns ``x`` (module notes): from
+    x = 0 outwards on both sides, :data:`STRIP_COLUMNS` columns each, left to right."""
+    mid = int(np.searchsorted(x, -0.25 * resolution))  # first column with x = 0
+    w = STRIP_COLUMNS
+    right = [slice(a, min(a + w, x.size)) for a in range(mid, x.size, w)]
+    left = [slice(max(b - w, 0), b) for b in range(mid, 0, -w)]
+    return left[::-1] + right
+
+
+def _solve_strip(job, tick=None) -> GridResult:
+    """One strip (a task: the design, never the robot), on any worker."""
+    params, urdf, sidecar, x, z, reach, seed, cold_fill, method, screen = job
     robot = Robot(params, urdf, sidecar)
     return solve_grid(robot, x, z, reach, seed, cold_fill, method, tick, screen)
-
-
-#: progress counter shared with the parent (worker processes only)
-_worker_counter: Synchronized[int] | None = None
-
-
-def _worker_init(counter) -> None:
-    global _worker_counter
-    _worker_counter = counter
-
-
-def _worker_tick(n: int) -> None:
-    assert _worker_counter is not None  # set by _worker_init
-    with _worker_counter.get_lock():
-        _worker_counter.value += n
-
-
-def _pool_half(args) -> GridResult:
-    return _solve_half(args, _worker_tick)
 
 
 def compute_workspace(
@@ -394,6 +397,7 @@ def compute_workspace(
     method: str = "continuation",
     screen: bool = True,
     on_progress: Callable[[int, int], None] | None = None,
+    executor: Executor | None = None,
 ) -> WorkspaceMap:
     """Workspace of a robot on a grid (Sec. 3.2), by continuation.
 
@@ -407,12 +411,15 @@ def compute_workspace(
         Exclude cells where a motor torque exceeds this [N m] (23.9 for the prototype);
         None: unlimited torques (Fig. 6(a), (b)).
     processes : int
-        1 or 2: the halves x < 0 and x >= 0 in one or two processes (same result).
+        Local worker processes for the strips, in [1, MAX_PROCESSES] (1: in this
+        process; more: a process pool, :func:`rmin_pin.executor.open_executor` with
+        ``local="pool"``, since one map is shorter than a LocalCluster's start). The
+        same result for every count.
     progress : bool
         Show a tqdm progress bar (cells classified) on stderr.
     seed_point : tuple of float
-        A point inside the workspace where the continuation starts [m]; the left half
-        starts at its mirror image.
+        A point inside the workspace where the continuation starts [m]; the left
+        strips start at its mirror image.
     cold_fill : bool
         Solve cold the in-reach cells the continuation did not reach (module notes).
     method : {"continuation", "cold"}
@@ -423,6 +430,9 @@ def compute_workspace(
     on_progress : callable, optional
         ``on_progress(done, total)``: in-reach cells classified so far, of ``total``
         (e.g. a report's progress bar); called as the map advances.
+    executor : rmin_pin.executor.Executor, optional
+        Where the strips run (e.g. a Dask client's executor, shared by many maps);
+        ``processes`` is then unused.
 
     Returns
     -------
@@ -435,23 +445,23 @@ def compute_workspace(
     """
     if method not in ("continuation", "cold"):
         raise InputError(f"method must be 'continuation' or 'cold', got {method!r}")
-    if processes not in (1, 2):
-        raise InputError(f"processes must be 1 or 2, got {processes!r}")
+    check_processes(processes)
     if torque_limit is not None and not (math.isfinite(torque_limit) and torque_limit > 0):
         raise InputError(f"torque limit must be a positive torque [N m], got {torque_limit}")
     t0 = time.perf_counter()
     x, z = workspace_grid(robot, resolution)
     reach = _in_reach(robot, x, z)
-    mid = int(np.searchsorted(x, -0.25 * resolution))  # first column with x = 0
-    halves = (slice(0, mid), slice(mid, x.size))
-    seeds = ((-abs(seed_point[0]), seed_point[1]), (abs(seed_point[0]), seed_point[1]))
+    blocks = strips(x, resolution)
+    right = (abs(seed_point[0]), seed_point[1])
+    left = (-right[0], right[1])
     model = (robot.params, robot.urdf, robot.sidecar)
     jobs = [
-        (*model, x[h], z, reach[:, h], s, cold_fill, method, screen)
-        for h, s in zip(halves, seeds, strict=True)
+        (*model, x[s], z, reach[:, s], right if x[s.start] > -0.25 * resolution else left,
+         cold_fill, method, screen)
+        for s in blocks
     ]
     total = int(np.count_nonzero(reach))
-    parts = _run(jobs, processes, progress, total, robot.name, on_progress)
+    parts = _run(jobs, processes, executor, progress, total, robot.name, on_progress)
     arrays: dict[str, Any] = {
         f: np.concatenate([getattr(b, f) for b in parts], axis=1) for f in CELL_FIELDS
     }
@@ -471,38 +481,34 @@ def compute_workspace(
 
 
 def _run(
-    jobs,
+    jobs: list,
     processes: int,
+    executor: Executor | None,
     progress: bool,
     total: int,
     name: str,
     on_progress: Callable[[int, int], None] | None = None,
 ) -> list[GridResult]:
+    """The strips' results in grid order; per cell progress in this process, per strip
+    on workers (the largest strips first)."""
     from tqdm import tqdm
 
-    with tqdm(total=total, desc=f"workspace {name}", unit="cell", disable=not progress) as bar:
-        if processes == 1:
-            tick: Callable[[int], None] = bar.update
-            if on_progress is not None:
-                tick = _ticker(bar.update, on_progress, total)
-            return [_solve_half(j, tick) for j in jobs]
-        import multiprocessing as mp
-
-        ctx = mp.get_context("fork")
-        counter = ctx.Value("l", 0)
-        with ctx.Pool(len(jobs), initializer=_worker_init, initargs=(counter,)) as pool:
-            res = pool.map_async(_pool_half, jobs)
-            done = 0
-            while not res.ready():
-                res.wait(0.1)
-                bar.update(counter.value - done)
-                done = counter.value
-                if on_progress is not None:
-                    on_progress(done, total)
-            bar.update(counter.value - done)
-            if on_progress is not None:
-                on_progress(counter.value, total)
-            return res.get()
+    order = sorted(range(len(jobs)), key=lambda i: -int(np.count_nonzero(jobs[i][5])))
+    parts: list[GridResult | None] = [None] * len(jobs)
+    with (
+        tqdm(total=total, desc=f"workspace {name}", unit="cell", disable=not progress) as bar,
+        use_executor(executor, processes, len(jobs), local="pool") as ex,
+    ):
+        tick: Callable[[int], None] = bar.update
+        if on_progress is not None:
+            tick = _ticker(bar.update, on_progress, total)
+        if ex.kind == "serial":
+            return [_solve_strip(j, tick) for j in jobs]
+        for i, part in ex.map_unordered(_solve_strip, [jobs[k] for k in order]):
+            parts[order[i]] = part
+            tick(int(np.count_nonzero(part.code != Exclusion.OUT_OF_REACH)))
+    assert all(p is not None for p in parts)
+    return parts  # type: ignore[return-value]
 
 
 def _ticker(

@@ -10,8 +10,11 @@
   head*; the head is used here (two scenarios, comparable with R-Min's).
 
 **Runner** (:func:`run_campaign`): each scenario is simulated by
-:func:`rmin_pin.impact.scenario.run.simulate_impact` in a pool of processes that stop when
-the parent dies (:mod:`rmin_pin.impact.studies.pool`) and written atomically as one JSON file
+:func:`rmin_pin.impact.scenario.run.simulate_impact`, the scenarios sharing an approach as
+one task, on the package's executor (:mod:`rmin_pin.executor`: a Dask LocalCluster by
+default, a Dask cluster, an open executor passed in, or without the ``study`` extra a
+process pool whose workers stop when the parent dies), and written atomically, as each
+task ends, as one JSON file
 ``<out>/scenarios/<key>.json``, stamped with the design's hash, the hash of the
 settings, the package and model versions and a digest (:mod:`rmin_pin.impact.studies.records`;
 a scenario that cannot be set up is written with its error). A scenario whose file holds
@@ -33,21 +36,19 @@ belly 220 N) by extrapolation of that line, beside ISO/TS 15066 Annex A's estima
 
 from __future__ import annotations
 
-import contextlib
 import json
 import time
 import warnings
 from collections.abc import Callable, Iterable
-from concurrent.futures import as_completed
 from dataclasses import replace
 from pathlib import Path
 
 from rmin_pin.errors import InputError, RMinError
+from rmin_pin.executor import Executor, check_processes, use_executor
 from rmin_pin.files import atomic_write_text, directory_lock, output_directory
 from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impacts
 from rmin_pin.impact.studies.analysis import CampaignAnalysis, analyse
 from rmin_pin.impact.studies.permissible import permissible_speed
-from rmin_pin.impact.studies.pool import check_processes, orphan_safe_pool
 from rmin_pin.impact.studies.records import read_record, write_record
 from rmin_pin.stored import reuse_or_warn
 
@@ -109,6 +110,7 @@ def run_campaign(
     on_progress: Callable[[int, int], None] | None = None,
     keys: list[str] | None = None,
     retry_errors: bool = True,
+    executor: Executor | None = None,
 ) -> list[dict]:
     """Simulate the scenarios in parallel, resumably; returns their records.
 
@@ -124,8 +126,9 @@ def run_campaign(
     scenarios : list of ImpactScenario, optional
         Default :func:`paper_scenarios`.
     processes : int
-        Worker processes, >= 1 (1: in this process). The workers stop if this process
-        dies (:mod:`rmin_pin.impact.studies.pool`).
+        Workers, >= 1 (1: in this process; more: a Dask LocalCluster, or a process pool
+        without the ``study`` extra, :func:`rmin_pin.executor.open_executor`). The
+        workers stop if this process dies.
     progress : bool
         tqdm progress bar on stderr.
     on_progress : callable, optional
@@ -138,6 +141,9 @@ def run_campaign(
     retry_errors : bool
         Recompute a stored error record (default) or keep it as the scenario's record
         (a study whose deterministic failures, e.g. a motor saturation, need no retry).
+    executor : rmin_pin.executor.Executor, optional
+        An open executor to run on (e.g. a Dask client's, shared by several jobs);
+        ``processes`` is then unused.
 
     Raises
     ------
@@ -157,12 +163,14 @@ def run_campaign(
         folder = out / "scenarios"
         folder.mkdir(exist_ok=True)
         return _run_campaign(out, folder, list(zip(keys, scenarios, strict=True)),
-                             processes, progress, retry_errors, on_progress)  # fmt: skip
+                             processes, progress, retry_errors, on_progress,
+                             executor)  # fmt: skip
 
 
 def _run_campaign(out: Path, folder: Path, runs: list[tuple[str, ImpactScenario]],
                   processes: int, progress: bool, retry_errors: bool,
-                  on_progress: Callable[[int, int], None] | None = None) -> list[dict]:
+                  on_progress: Callable[[int, int], None] | None = None,
+                  executor: Executor | None = None) -> list[dict]:
     from tqdm import tqdm
 
     records: dict[str, dict] = {}
@@ -200,20 +208,13 @@ def _run_campaign(out: Path, folder: Path, runs: list[tuple[str, ImpactScenario]
     for key, s in todo:  # the body parts of one approach go to one worker, as designs
         groups.setdefault(s.approach_key(), []).append(s.portable())
         group_keys.setdefault(s.approach_key(), []).append(key)
-    if processes <= 1 or len(groups) <= 1:
-        done = (_run_group(g) for g in groups.values())
-        for ks, recs in zip(group_keys.values(), done, strict=True):
-            for key, rec in zip(ks, recs, strict=True):
+    tasks, task_keys = list(groups.values()), list(group_keys.values())
+    with use_executor(executor, processes, len(tasks)) as ex:
+        for i, recs in ex.map_unordered(_run_group, tasks):  # each record stored at once
+            for key, rec in zip(task_keys[i], recs, strict=True):
                 records[key] = write_record(folder / f"{key}.json", rec, hashes[key])
                 advance()
-    else:
-        with orphan_safe_pool(processes) as pool:
-            futures = {pool.submit(_run_group, g): ks
-                       for g, ks in zip(groups.values(), group_keys.values(), strict=True)}
-            for fut in as_completed(futures):
-                for key, rec in zip(futures[fut], fut.result(), strict=True):
-                    records[key] = write_record(folder / f"{key}.json", rec, hashes[key])
-                    advance()
+        workers = ex.workers
     bar.close()
     if todo:
         atomic_write_text(
@@ -222,7 +223,7 @@ def _run_campaign(out: Path, folder: Path, runs: list[tuple[str, ImpactScenario]
                 {
                     "computed": len(todo),
                     "wall_time_s": time.perf_counter() - t0,
-                    "processes": processes,
+                    "processes": workers,
                 },
                 indent=1,
             )
@@ -263,25 +264,28 @@ def _permissible_one(task) -> dict:
 def run_permissible(
     out: str | Path, records: list[dict], scenarios: list[ImpactScenario], processes: int = 2,
     on_progress: Callable[[int, int], None] | None = None,
+    executor: Executor | None = None,
 ) -> dict:
     """Permissible speeds by simulation for every scenario with a threshold (resumable).
 
     ``records`` are the campaign's (their force-speed points start the brackets);
     ``scenarios`` give the settings. Returns ``PermissibleSpeed.as_dict()`` by key
     ``"<robot>_<config>_<body>"``. ``on_progress(done, total)`` is called as each
-    permissible speed is known (stored ones included).
+    permissible speed is known (stored ones included). ``processes`` and ``executor`` as
+    for :func:`run_campaign`.
     """
     processes = check_processes(processes)
     out = output_directory(out)
     with directory_lock(out):
         folder = out / "permissible"
         folder.mkdir(exist_ok=True)
-        return _run_permissible(folder, records, scenarios, processes, on_progress)
+        return _run_permissible(folder, records, scenarios, processes, on_progress, executor)
 
 
 def _run_permissible(folder: Path, records: list[dict], scenarios: list[ImpactScenario],
                      processes: int,
-                     on_progress: Callable[[int, int], None] | None = None) -> dict:
+                     on_progress: Callable[[int, int], None] | None = None,
+                     executor: Executor | None = None) -> dict:
     by_key = {s.key: s for s in scenarios}
     groups: dict[str, tuple[ImpactScenario, list]] = {}
     rec: dict | None
@@ -307,20 +311,17 @@ def _run_permissible(folder: Path, records: list[dict], scenarios: list[ImpactSc
             continue
         todo.append((key, s, sorted(curve), stamp))
     tasks = [(s, curve) for _, s, curve, _ in todo]
-    results: Iterable[dict] = map(_permissible_one, tasks)  # lazily: one at a time
-    with contextlib.ExitStack() as stack:
-        if on_progress is not None:
-            on_progress(len(done), len(groups))
-        if processes > 1 and len(tasks) > 1:
-            pool = stack.enter_context(orphan_safe_pool(processes))
-            results = pool.map(_permissible_one, tasks)
-        for (key, _, _, stamp), res in zip(todo, results, strict=True):
+    if on_progress is not None:
+        on_progress(len(done), len(groups))
+    with use_executor(executor, processes, len(tasks)) as ex:
+        for i, res in ex.map_unordered(_permissible_one, tasks):  # each stored at once
+            key, _, _, stamp = todo[i]
             write_record(folder / f"{key}.json", {"input": stamp, "result": res},
                          stamp_design[key])
             done[key] = res
             if on_progress is not None:
                 on_progress(len(done), len(groups))
-    return done
+    return {key: done[key] for key in groups if key in done}
 
 
 def run_study(
@@ -331,19 +332,24 @@ def run_study(
     permissible: bool = True,
     annex_a: bool = True,
     on_progress: Callable[[int, int], None] | None = None,
+    executor: Executor | None = None,
 ) -> tuple[list[dict], dict, CampaignAnalysis]:
     """Campaign, permissible speeds by simulation and analysis (module docstring).
 
     ``on_progress(done, total)`` follows the campaign's scenarios, then the permissible
-    speeds (:func:`run_campaign`, :func:`run_permissible`).
+    speeds (:func:`run_campaign`, :func:`run_permissible`). ``executor``: one open
+    executor for both stages; without it each stage opens its own for ``processes``.
     """
     processes = check_processes(processes)
     scenarios = paper_scenarios() if scenarios is None else list(scenarios)
     out = output_directory(out)
     with directory_lock(out):  # one lock for both stages: no run slips in between
-        records = run_campaign(out, scenarios, processes, progress, on_progress)
+        records = run_campaign(out, scenarios, processes, progress, on_progress,
+                               executor=executor)  # fmt: skip
         perm = (
-            run_permissible(out, records, scenarios, processes, on_progress) if permissible else {}
+            run_permissible(out, records, scenarios, processes, on_progress, executor)
+            if permissible
+            else {}
         )
     designs = {s.design_hash: s.design() for s in scenarios}
     return records, perm, analyse(records, perm, annex_a=annex_a, designs=designs)

@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from rmin_pin.errors import InputError, RMinError
+from rmin_pin.executor import Executor, check_processes
 from rmin_pin.files import atomic_write_text, directory_lock, output_directory
 from rmin_pin.impact.contact.ifmd import IFMD, Foam
 from rmin_pin.impact.scenario.contact_options import CONTACT_OPTIONS
@@ -54,7 +55,6 @@ from rmin_pin.impact.studies.model_study_table import (
     value_label,
     write_tables,
 )
-from rmin_pin.impact.studies.pool import check_processes
 
 __all__ = [
     "BASE_OPTIONS",
@@ -294,6 +294,7 @@ def run_model_study(
     progress: bool = True,
     settings: Mapping[str, Any] | None = None,
     retry_failed: bool = False,
+    executor: Executor | None = None,
 ) -> ModelStudy:
     """Run the model-form study into ``out``, resumably and in parallel (module docstring).
 
@@ -306,13 +307,16 @@ def run_model_study(
     robots, bodies, configs, speeds
         The scenarios; ratios ``F_fivebar / F_robot`` need ``"fivebar"`` among ``robots``.
     processes : int
-        Worker processes (>= 1).
+        Workers (>= 1) of the executor opened for the runs
+        (:func:`rmin_pin.impact.studies.campaign.run_campaign`).
     progress : bool
         Progress bar on stderr.
     settings : mapping, optional
         Settings of every :class:`ImpactScenario` (e.g. ``t_after``, ``dt_free``).
     retry_failed : bool
         Recompute the runs stored as failed (they are deterministic: kept by default).
+    executor : rmin_pin.executor.Executor, optional
+        An open executor to run on (``processes`` is then unused).
 
     Raises
     ------
@@ -332,7 +336,8 @@ def run_model_study(
     with directory_lock(out):
         found = sum((out / "scenarios" / f"{k}.json").exists() for k in unique)
         records = run_campaign(out, list(unique.values()), processes, progress,
-                               keys=list(unique), retry_errors=retry_failed)  # fmt: skip
+                               keys=list(unique), retry_errors=retry_failed,
+                               executor=executor)  # fmt: skip
         by_key = dict(zip(unique, records, strict=True))
         rows = run_rows(plan, by_key, options)
         ratios = ratio_table(rows, robots)

@@ -355,7 +355,7 @@ def simulated_map(
 
     Each cell is run as :func:`check_row` at ``speed`` [m/s] (default: the cell's Annex A
     permissible speed with the IFMD's ``mp`` and ``kh``), on the Dask ``client`` (one
-    task a cell, the design sent, never the robot; :func:`rmin_pin.explore.cluster.dask_client`)
+    task a cell, the design sent, never the robot; :func:`rmin_pin.executor.dask_client`)
     or in this process without one. Each row is stored as soon as it is computed as a
     stamped record (:mod:`rmin_pin.stored`: design, settings of the cell, versions,
     digest) ``out/records/<robot>_<body>_<iz>_<ix>.json``; a record that verifies is

@@ -45,6 +45,7 @@ def impact_section(
     (``progress``: the campaign's scenarios, then the permissible speeds)."""
     import matplotlib.pyplot as plt
 
+    from rmin_pin.executor import open_executor
     from rmin_pin.impact.studies.analysis import markdown_summary
     from rmin_pin.impact.studies.campaign import (
         REPORT_SPEEDS,
@@ -57,15 +58,18 @@ def impact_section(
     # the campaign at the report's size: every scenario at REPORT_SPEEDS (0.25-3 m/s)
     # and the permissible speeds by simulation; `rmin-pin impact-campaign` runs more
     scenarios = tiny_scenarios() if settings.quick else paper_scenarios(REPORT_SPEEDS)
-    records, _, analysis = run_study(
-        out / "impact_campaign",
-        scenarios,
-        processes=2,
-        progress=False,
-        permissible=not settings.quick,
-        annex_a=not settings.quick,
-        on_progress=progress,
-    )
+    # on a process pool: a Dask LocalCluster's start (2-5 s) is not worth it here
+    with open_executor(2, local="pool") as executor:
+        records, _, analysis = run_study(
+            out / "impact_campaign",
+            scenarios,
+            processes=2,
+            progress=False,
+            permissible=not settings.quick,
+            annex_a=not settings.quick,
+            on_progress=progress,
+            executor=executor,
+        )
     figures = []
     if not settings.quick:
         for name, fn in (

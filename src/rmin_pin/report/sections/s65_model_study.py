@@ -63,22 +63,26 @@ def model_study_section(out: Path, settings: ReportSettings) -> Section:
     """One-at-a-time model-form study of the impact ratios (docs/impact-model.md)."""
     import matplotlib.pyplot as plt
 
+    from rmin_pin.executor import open_executor
     from rmin_pin.impact.studies.model_study import run_model_study, select_options
     from rmin_pin.report.published import published_values
     from rmin_pin.viz.plots_model_study import tornado_figure
 
     quick = settings.quick
     grid = QUICK_GRID if quick else REPORT_GRID
-    study = run_model_study(
-        out / "impact_model_study",
-        select_options(QUICK_OPTIONS if quick else REPORT_OPTIONS),
-        processes=2,
-        progress=False,
-        settings=QUICK_SETTINGS if quick else None,
-        bodies=grid["bodies"],
-        configs=grid["configs"],
-        speeds=grid["speeds"],
-    )
+    # on a process pool: a Dask LocalCluster's start (2-5 s) is not worth it here
+    with open_executor(2, local="pool") as executor:
+        study = run_model_study(
+            out / "impact_model_study",
+            select_options(QUICK_OPTIONS if quick else REPORT_OPTIONS),
+            processes=2,
+            progress=False,
+            settings=QUICK_SETTINGS if quick else None,
+            bodies=grid["bodies"],
+            configs=grid["configs"],
+            speeds=grid["speeds"],
+            executor=executor,
+        )
     figures = []
     for config in grid["configs"]:
         name = f"model_study_tornado_{config}.png"
