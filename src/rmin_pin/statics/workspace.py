@@ -379,11 +379,21 @@ def strips(x: np.ndarray, resolution: float) -> list[slice]:
     return left[::-1] + right
 
 
-def _solve_strip(job, tick=None) -> GridResult:
+#: Robots built by this worker process, by design (a cache: building one and its
+#: solvers costs ~10 ms, a strip at 1 cm ~60 ms; a few designs at most)
+_WORKER_ROBOTS: dict[tuple, Robot] = {}
+
+
+def _solve_strip(job) -> GridResult:
     """One strip (a task: the design, never the robot), on any worker."""
     params, urdf, sidecar, x, z, reach, seed, cold_fill, method, screen = job
-    robot = Robot(params, urdf, sidecar)
-    return solve_grid(robot, x, z, reach, seed, cold_fill, method, tick, screen)
+    key = (params, urdf, json.dumps(sidecar, sort_keys=True, default=str))
+    robot = _WORKER_ROBOTS.get(key)
+    if robot is None:
+        if len(_WORKER_ROBOTS) >= 4:
+            _WORKER_ROBOTS.clear()
+        robot = _WORKER_ROBOTS[key] = Robot(params, urdf, sidecar)
+    return solve_grid(robot, x, z, reach, seed, cold_fill, method, None, screen)
 
 
 def compute_workspace(
@@ -461,7 +471,7 @@ def compute_workspace(
         for s in blocks
     ]
     total = int(np.count_nonzero(reach))
-    parts = _run(jobs, processes, executor, progress, total, robot.name, on_progress)
+    parts = _run(robot, jobs, processes, executor, progress, total, on_progress)
     arrays: dict[str, Any] = {
         f: np.concatenate([getattr(b, f) for b in parts], axis=1) for f in CELL_FIELDS
     }
@@ -481,18 +491,19 @@ def compute_workspace(
 
 
 def _run(
+    robot: Robot,
     jobs: list,
     processes: int,
     executor: Executor | None,
     progress: bool,
     total: int,
-    name: str,
     on_progress: Callable[[int, int], None] | None = None,
 ) -> list[GridResult]:
-    """The strips' results in grid order; per cell progress in this process, per strip
-    on workers (the largest strips first)."""
+    """The strips' results in grid order: in this process with ``robot`` (progress per
+    cell), or on workers, the largest strips first (progress per strip)."""
     from tqdm import tqdm
 
+    name = robot.name
     order = sorted(range(len(jobs)), key=lambda i: -int(np.count_nonzero(jobs[i][5])))
     parts: list[GridResult | None] = [None] * len(jobs)
     with (
@@ -503,7 +514,8 @@ def _run(
         if on_progress is not None:
             tick = _ticker(bar.update, on_progress, total)
         if ex.kind == "serial":
-            return [_solve_strip(j, tick) for j in jobs]
+            return [solve_grid(robot, x, z, reach, seed, cold_fill, method, tick, screen)
+                    for _, _, _, x, z, reach, seed, cold_fill, method, screen in jobs]
         for i, part in ex.map_unordered(_solve_strip, [jobs[k] for k in order]):
             parts[order[i]] = part
             tick(int(np.count_nonzero(part.code != Exclusion.OUT_OF_REACH)))
