@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 from pathlib import Path
 
@@ -22,7 +23,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", type=Path, default=Path("impact_campaign"))
     p.add_argument("--processes", type=workers, default=2,
-                   help=f"worker processes, 1 to {MAX_PROCESSES}")
+                   help=f"workers of the local Dask cluster (a process pool without the "
+                   f"'study' extra), 1 to {MAX_PROCESSES}; 1: in this process")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="address of a Dask scheduler to run the scenarios on (default "
+                   "DASK_SCHEDULER_ADDRESS with --processes above 1, else a local cluster)")
     p.add_argument("--speeds", type=float, nargs="+", default=None, help="ve(tc) [m/s]")
     p.add_argument("--no-figures", action="store_true")
     p.add_argument(
@@ -35,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rmin_pin.executor import check_processes
+    from rmin_pin.executor import check_processes, open_executor
     from rmin_pin.files import atomic_write_text
     from rmin_pin.impact.studies.analysis import markdown_summary
     from rmin_pin.impact.studies.campaign import SPEEDS, paper_scenarios, run_study
@@ -44,13 +49,18 @@ def run(args: argparse.Namespace) -> int:
 
     scenarios = paper_scenarios(args.speeds or SPEEDS)
     check_impacts(scenarios, args.force, "--speeds")
-    records, _, analysis = run_study(
-        args.out,
-        scenarios,
-        args.processes,
-        not args.no_progress,
-        permissible=not args.no_permissible,
-    )
+    with contextlib.ExitStack() as stack:
+        executor = None
+        if args.scheduler:  # else each stage opens its executor only if it has work
+            executor = stack.enter_context(open_executor(scheduler=args.scheduler))
+        records, _, analysis = run_study(
+            args.out,
+            scenarios,
+            args.processes,
+            not args.no_progress,
+            permissible=not args.no_permissible,
+            executor=executor,
+        )
     atomic_write_text(args.out / "analysis.json", json.dumps(analysis.as_dict(), indent=1))
     atomic_write_text(args.out / "summary.md", markdown_summary(analysis))
     if not args.no_figures:
