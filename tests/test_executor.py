@@ -155,3 +155,33 @@ def test_without_dask_a_scheduler_names_the_extra(monkeypatch):
 def test_executor_kinds_are_checked():
     with pytest.raises(ValueError, match="executor kind"):
         Executor("threads", 2)
+
+
+class _KilledAfterOne(Executor):
+    """An executor whose run stops (as if killed) once the first task has ended."""
+
+    def __init__(self) -> None:
+        super().__init__("serial", 1)
+
+    def map_unordered(self, fn, tasks, keys=None):
+        for i, res in super().map_unordered(fn, tasks, keys):
+            yield i, res
+            raise KeyboardInterrupt  # the run stops here
+
+
+def test_a_campaign_stopped_on_its_executor_keeps_its_records_and_resumes(tmp_path,
+                                                                         monkeypatch):
+    from rmin_pin.impact.studies import campaign
+
+    scenarios = campaign.tiny_scenarios()  # two robots: two approaches, two tasks
+    with pytest.raises(KeyboardInterrupt):
+        campaign.run_campaign(tmp_path, scenarios, progress=False, executor=_KilledAfterOne())
+    stored = list((tmp_path / "scenarios").glob("*.json"))
+    assert len(stored) == 1  # the finished task's record, written as it ended
+    ran = []
+    real = campaign._run_group
+    monkeypatch.setattr(campaign, "_run_group", lambda g: ran.append(g) or real(g))
+    records = campaign.run_campaign(tmp_path, scenarios, processes=1, progress=False)
+    assert len(ran) == 1 and len(ran[0]) == 1  # only the missing scenario is simulated
+    assert ran[0][0].key != stored[0].stem
+    assert {r["scenario"]["key"] for r in records} == {s.key for s in scenarios}
