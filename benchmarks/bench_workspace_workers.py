@@ -7,14 +7,15 @@ variant once per round, after one warm-up run each):
 - ``old split, 1 process``: the two halves x < 0 and x >= 0 one after the other
   (``solve_grid`` on each half, what ``compute_workspace(processes=1)`` did);
 - ``old split, 2 processes``: the two halves in a fork pool of 2 (``processes=2``);
-- ``strips, 1 worker``: ``compute_workspace(processes=1)`` (strips of 16 columns here);
+- ``strips, 1 worker``: ``compute_workspace(processes=1)`` (strips of 8 columns);
 - ``strips, pool of 2``: ``compute_workspace(processes=2)``;
 - ``strips, LocalCluster 1 / 2 workers``: ``compute_workspace(executor=...)`` on an open
   Dask client (its start, reported once, is not in the figure);
 
 and the ratios to the old split at the same worker count, and the speed-up 1 -> 2
 workers. The machine of this run has ``os.cpu_count()`` cores: a speed-up above that
-count cannot be measured here (the strips, 8 at 1 cm, bound it at 8 workers anyway).
+count cannot be measured here: the benchmark prints instead the bound that the strips'
+CPU times put on the speed-up at 2, 4 and 8 workers (14 strips at 1 cm).
 
 Run: ``python benchmarks/bench_workspace_workers.py [--rounds 3] [--resolution 0.01]``
 """
@@ -22,6 +23,7 @@ Run: ``python benchmarks/bench_workspace_workers.py [--rounds 3] [--resolution 0
 from __future__ import annotations
 
 import argparse
+import logging
 import multiprocessing as mp
 import os
 import statistics
@@ -58,6 +60,30 @@ def old_split(robot, h: float, pool=None) -> int:
     return int(sum(np.count_nonzero(p.code == 0) for p in parts))
 
 
+def strip_seconds(robot, h: float) -> list[float]:
+    """CPU time [s] of each strip solved in this process (time.process_time: less
+    sensitive to the other processes of a shared machine than the wall time)."""
+    x, z = workspace_grid(robot, h)
+    reach = _in_reach(robot, x, z)
+    sx, sz = DEFAULT_SEED_POINT
+    out = []
+    for s in strips(x, h):
+        seed = (abs(sx), sz) if x[s.start] > -0.25 * h else (-abs(sx), sz)
+        t0 = time.process_time()
+        solve_grid(robot, x[s], z, reach[:, s], seed)
+        out.append(time.process_time() - t0)
+    return out
+
+
+def makespan(costs: list[float], workers: int) -> float:
+    """Wall time of the strips on ``workers`` workers, largest first to the first free
+    worker (what the executors do), without any transfer cost."""
+    free = [0.0] * workers
+    for c in sorted(costs, reverse=True):
+        free[free.index(min(free))] += c
+    return max(free)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=3)
@@ -83,6 +109,8 @@ def main() -> None:
         clients = []
         if not args.no_dask:
             from distributed import Client, LocalCluster
+
+            logging.getLogger("distributed").setLevel(logging.ERROR)
 
             for n in (1, 2):
                 t0 = time.perf_counter()
@@ -135,6 +163,13 @@ def main() -> None:
         up = f"{med[one] / m:.2f}x" if one else ""
         print(f"| {k} | {m:.3f} | {ratio} | {up} |")
     print(f"\nrounds [s]: { {k: [round(t, 3) for t in v] for k, v in times.items()} }")
+    costs = strip_seconds(robot, h)
+    total = sum(costs)
+    print(f"\nstrips' CPU times [s]: {[round(c, 3) for c in costs]} (sum {total:.3f})")
+    print("speed-up bound of the strips (CPU times, largest first, no transfer): "
+          + ", ".join(f"{w} workers {total / makespan(costs, w):.2f}x" for w in (1, 2, 4, 8)))
+    print(f"(this machine has {os.cpu_count()} cores: above that, linearity is not measured "
+          "here, only bounded)")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """The package's executor (rmin_pin/executor.py) and the jobs on it.
 
-- the workspace in strips of 16 columns has the exclusion codes of the two-halves split
+- the workspace in strips of 8 columns has the exclusion codes of the two-halves split
   of earlier versions (computed here by ``solve_grid`` on the two halves, the old
   algorithm), for R-Min, R-Min+ and the five-bar;
 - the same map in this process, on a process pool and on a Dask LocalCluster
@@ -61,8 +61,12 @@ def test_strips_are_mirror_images_and_cover_the_grid():
     edges = sorted({x[b.start] for b in s} | {x[b.stop - 1] for b in s})
     assert 0.0 in [round(e, 12) for e in edges]  # a strip starts at x = 0
     widths = [b.stop - b.start for b in s]
-    assert widths == [7, 16, 16, 16, 16, 16, 16, 8]  # x < 0: 55 columns, x >= 0: 56
-    assert strips(0.05 * np.arange(-11, 12), 0.05) == [slice(0, 11), slice(11, 23)]  # halves
+    w = STRIP_COLUMNS
+    left = [55 % w] * (55 % w > 0) + [w] * (55 // w)  # x < 0: 55 columns, outwards
+    right = [w] * (56 // w) + [56 % w] * (56 % w > 0)  # x >= 0: 56 columns
+    assert widths == left + right
+    two = strips(0.05 * np.arange(-11, 12), 0.05)  # 23 columns, x = 0 the 12th
+    assert two[0].start == 0 and two[-1].stop == 23 and any(b.start == 11 for b in two)
 
 
 @pytest.fixture(scope="module")

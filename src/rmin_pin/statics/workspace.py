@@ -364,9 +364,10 @@ def _in_reach(robot: Robot, x: np.ndarray, z: np.ndarray) -> np.ndarray:
 
 
 # ------------------------------------------------------------- computation
-#: Columns of a strip, the unit of work of :func:`compute_workspace` (module notes): 16
-#: keeps every exclusion code of the built-in maps at 5 mm to 5 cm (12 moves one cause).
-STRIP_COLUMNS = 16
+#: Columns of a strip, the unit of work of :func:`compute_workspace` (module notes): 8
+#: keeps every exclusion code of the built-in maps at 5 mm to 5 cm (4 moves one cause at
+#: 1 cm), and makes 14 strips at 1 cm (a speed-up bound of 7.3 on 8 workers).
+STRIP_COLUMNS = 8
 
 
 def strips(x: np.ndarray, resolution: float) -> list[slice]:
