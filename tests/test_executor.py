@@ -189,3 +189,17 @@ def test_a_campaign_stopped_on_its_executor_keeps_its_records_and_resumes(tmp_pa
     assert len(ran) == 1 and len(ran[0]) == 1  # only the missing scenario is simulated
     assert ran[0][0].key != stored[0].stem
     assert {r["scenario"]["key"] for r in records} == {s.key for s in scenarios}
+
+
+def test_the_stop_study_on_a_pool_is_the_serial_study(tmp_path):
+    from rmin_pin.explore.stop_study import stop_study
+
+    kw = dict(angles_deg=(10.0, 20.0), resolution=0.05, fivebar=True)
+    serial = stop_study("rmin", out=tmp_path / "serial", **kw)
+    with open_executor(2, local="pool") as ex:
+        pooled = stop_study("rmin", out=tmp_path / "pool", executor=ex, **kw)
+    assert pooled.as_dict() == serial.as_dict()
+    records = tmp_path / "pool" / "records"
+    assert len(list(records.glob("*.json"))) == 4  # free, 2 stops, five-bar
+    again = stop_study("rmin", out=tmp_path / "pool", processes=2, **kw)  # all stored
+    assert again.as_dict() == serial.as_dict()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from rmin_pin.cli._budget import add_force_argument, check_cells, check_impacts
+from rmin_pin.cli._budget import add_force_argument, check_cells, check_impacts, workers
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
 from rmin_pin.cli._figure_args import add_figure_arguments
 from rmin_pin.errors import extra
@@ -56,6 +56,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="skip the second computations (the head at Co and Cp in MuJoCo from the same "
         "contact state, and Annex A's two-mass force); on by default when mujoco is installed",
     )
+    p.add_argument("--processes", type=workers, default=1,
+                   help="workers for the designs (1: in this process; more: a local Dask "
+                   "cluster, a process pool without the 'study' extra)")
     p.add_argument("--out", default="stop_study", help="output directory")
     add_force_argument(p)
     add_figure_arguments(p)
@@ -101,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
         fivebar=not args.no_fivebar,
         out=out,
         mujoco=not args.no_mujoco and mujoco_available(),
+        processes=args.processes,
     )
     table = study.table()
     record = study.as_dict() | {"table": table}

@@ -49,6 +49,7 @@ import numpy as np
 from rmin_pin.core.loading import load
 from rmin_pin.core.robot import Robot
 from rmin_pin.errors import InputError, RMinError
+from rmin_pin.executor import Executor, check_processes, use_executor
 from rmin_pin.explore.metrics import (
     check_configuration,
     error_reason,
@@ -397,20 +398,24 @@ def _max_abs(values) -> float | None:
     return None if values is None else max(abs(v) for v in values)
 
 
-def _stored_record(design: RobotParameters, folder: Path | None, kw: dict) -> dict:
-    """:func:`study_record` of ``design``, reused from ``folder`` if verified there (and
-    stored there once computed)."""
+def _settings_hash(kw: dict) -> str:
+    return content_hash({"study": "stop", **kw, "bodies": list(kw["bodies"])})
+
+
+def _reused(design: RobotParameters, folder: Path | None, kw: dict) -> dict | None:
+    """The verified record of ``design`` in ``folder``, or None (to compute)."""
     if folder is None:
-        return study_record(design, **kw)
-    settings_hash = content_hash({"study": "stop", **kw, "bodies": list(kw["bodies"])})
+        return None
     path = folder / f"{design.design_hash}.json"
-    found = read_stamped(path, design.design_hash, settings_hash,
+    found = read_stamped(path, design.design_hash, _settings_hash(kw),
                          ("design", "configurations", "workspace.area_m2"))  # fmt: skip
-    record = reuse_or_warn(found, path, "stop study", stacklevel=4)
-    if record is None:
-        record = write_stamped(path, study_record(design, **kw), design.design_hash,
-                               settings_hash)  # fmt: skip
-    return record
+    return reuse_or_warn(found, path, "stop study", stacklevel=4)
+
+
+def _record_task(task: tuple[RobotParameters, dict]) -> dict:
+    """A task of the executor: :func:`study_record` of one design."""
+    design, kw = task
+    return study_record(design, **kw)
 
 
 def stop_study(
@@ -424,11 +429,15 @@ def stop_study(
     bodies: tuple[str, ...] = BODIES,
     out: str | Path | None = None,
     mujoco: bool = False,
+    processes: int = 1,
+    executor: Executor | None = None,
 ) -> StopStudy:
     """The stop study of ``base`` over ``angles_deg`` (module notes).
 
     ``out``: a folder, locked for the study, whose ``records`` hold each design's
-    stamped record (reused when verified; module notes).
+    stamped record (reused when verified; module notes), each written as its design
+    ends. The designs to compute are tasks of ``executor``, else of one opened for
+    ``processes`` workers (:func:`rmin_pin.executor.open_executor`; 1: in this process).
 
     Raises
     ------
@@ -447,18 +456,40 @@ def stop_study(
         "mujoco": mujoco,
     }
     name = base if isinstance(base, str) else base.name
+    check_processes(processes)
+    run = (processes, executor)
     if out is None:
-        return _study(name, angles, kind, designs, base, fivebar, None, kw)
+        return _study(name, angles, kind, designs, base, fivebar, None, kw, run)
     with directory_lock(out):
         folder = Path(out) / "records"
         folder.mkdir(exist_ok=True)
-        return _study(name, angles, kind, designs, base, fivebar, folder, kw)
+        return _study(name, angles, kind, designs, base, fivebar, folder, kw, run)
 
 
 def _study(name: str, angles: tuple[float, ...], kind: str, designs: list[RobotParameters],
            base: str | RobotParameters, fivebar: bool, folder: Path | None,
-           kw: dict) -> StopStudy:
-    free = _stored_record(stop_design(base, None), folder, kw)
-    stopped = tuple(_stored_record(d, folder, kw) for d in designs)
-    five = _stored_record(stop_design("fivebar", None), folder, kw) if fivebar else None
-    return StopStudy(name, angles, kind, free, stopped, five)
+           kw: dict, run: tuple[int, Executor | None]) -> StopStudy:
+    wanted = [stop_design(base, None), *designs]
+    if fivebar:
+        wanted.append(stop_design("fivebar", None))
+    records: dict[str, dict] = {}
+    todo: dict[str, RobotParameters] = {}
+    for d in wanted:
+        if d.design_hash in records or d.design_hash in todo:
+            continue
+        rec = _reused(d, folder, kw)
+        if rec is None:
+            todo[d.design_hash] = d
+        else:
+            records[d.design_hash] = rec
+    tasks = [(d, kw) for d in todo.values()]
+    with use_executor(run[1], run[0], len(tasks)) as ex:
+        for i, rec in ex.map_unordered(_record_task, tasks):  # each stored as it ends
+            d = tasks[i][0]
+            if folder is not None:
+                rec = write_stamped(folder / f"{d.design_hash}.json", rec, d.design_hash,
+                                    _settings_hash(kw))  # fmt: skip
+            records[d.design_hash] = rec
+    free, *stopped = (records[d.design_hash] for d in wanted[: 1 + len(designs)])
+    five = records[wanted[-1].design_hash] if fivebar else None
+    return StopStudy(name, angles, kind, free, tuple(stopped), five)
