@@ -163,6 +163,16 @@ def main() -> None:
         up = f"{med[one] / m:.2f}x" if one else ""
         print(f"| {k} | {m:.3f} | {ratio} | {up} |")
     print(f"\nrounds [s]: { {k: [round(t, 3) for t in v] for k, v in times.items()} }")
+    cpu: dict[str, list[float]] = {"old split": [], "strips": []}
+    for _ in range(args.rounds):  # CPU time in this process: robust to the other processes
+        for k, f in (("old split", variants["old split, 1 process"]),
+                     ("strips", variants["strips, 1 worker"])):  # fmt: skip
+            t0 = time.process_time()
+            f()
+            cpu[k].append(time.process_time() - t0)
+    c_old, c_new = (statistics.median(cpu[k]) for k in ("old split", "strips"))
+    print(f"\nCPU time on 1 worker (medians of {args.rounds} interleaved rounds): old split "
+          f"{c_old:.3f} s, strips {c_new:.3f} s, ratio {c_new / c_old:.2f}")
     costs = strip_seconds(robot, h)
     total = sum(costs)
     print(f"\nstrips' CPU times [s]: {[round(c, 3) for c in costs]} (sum {total:.3f})")
