@@ -46,7 +46,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--robots", nargs="+", default=None, choices=ROBOT_NAMES,
                    help="built-in robots (default rmin fivebar)")
     p.add_argument("--processes", type=workers, default=2,
-                   help=f"worker processes, 1 to {MAX_PROCESSES}")
+                   help=f"workers of the local Dask cluster (a process pool without the "
+                   f"'study' extra), 1 to {MAX_PROCESSES}; 1: in this process")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="address of a Dask scheduler to run the study on (default "
+                   "DASK_SCHEDULER_ADDRESS with --processes above 1, else a local cluster)")
     p.add_argument("--retry-failed", action="store_true",
                    help="recompute the runs stored as failed")
     p.add_argument("--no-combination", action="store_true",
@@ -69,7 +73,7 @@ def _list_options(options) -> None:
 def run(args: argparse.Namespace) -> int:
     import sys
 
-    from rmin_pin.executor import check_processes
+    from rmin_pin.executor import check_processes, open_executor
     from rmin_pin.impact.studies.model_study import run_model_study, select_options, study_plan
 
     check_processes(args.processes, "--processes")
@@ -86,9 +90,14 @@ def run(args: argparse.Namespace) -> int:
             if getattr(args, k) is not None}  # fmt: skip
     check_impacts([run.scenario for run in study_plan(options, **grid)], args.force,
                   "--speeds")  # fmt: skip
-    study = run_model_study(args.out, options, processes=args.processes,
-                            progress=not args.no_progress, retry_failed=args.retry_failed,
-                            **grid)  # fmt: skip
+    with open_executor(args.processes, scheduler=args.scheduler,
+                       name="--processes") as executor:  # one for both studies
+        study = run_model_study(args.out, options, processes=args.processes,
+                                progress=not args.no_progress,
+                                retry_failed=args.retry_failed, executor=executor,
+                                **grid)  # fmt: skip
+        if not args.no_combination:
+            _combination(args, study, grid, executor)
     figures = []
     if not args.no_figures:
         from rmin_pin.viz.plots_model_study import write_tornado_figures
@@ -102,12 +111,10 @@ def run(args: argparse.Namespace) -> int:
         if top is not None:
             print(f"{name}: r = {s['default_ratios'][name]:.3f}, most influential "
                   f"{top['option']} (swing {top['swing']:.3f})")  # fmt: skip
-    if not args.no_combination:
-        _combination(args, study, grid)
     return 0
 
 
-def _combination(args: argparse.Namespace, study, grid: dict) -> None:
+def _combination(args: argparse.Namespace, study, grid: dict, executor) -> None:
     """The default model's scenarios under :data:`PHYSICAL`, and ``combination.csv``:
     forces and ratios of both models side by side."""
     import sys
@@ -125,7 +132,8 @@ def _combination(args: argparse.Namespace, study, grid: dict) -> None:
     combined = run_model_study(args.out / f"combination_{PHYSICAL.name}", (),
                                processes=args.processes, progress=not args.no_progress,
                                settings=combination_settings(PHYSICAL),
-                               retry_failed=args.retry_failed, **grid)  # fmt: skip
+                               retry_failed=args.retry_failed, executor=executor,
+                               **grid)  # fmt: skip
     default_r = study.ratios[(DEFAULT, "")]
     combined_r = combined.ratios[(DEFAULT, "")]
     rows = [{"ratio": k, "default": default_r.get(k), PHYSICAL.name: combined_r.get(k)}
