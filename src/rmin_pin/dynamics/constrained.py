@@ -95,18 +95,13 @@ class ConstrainedTree:
         self._constraints(robot.constraint_models, mu, max_iter)
         names = robot.coordinate_names
         self.motor_index = np.array([names.index("q11"), names.index("q21")])
-        if robot.underactuated:
-            bar = robot.params.preload
-            assert bar is not None  # underactuated: the design has its preload bar
-            self._spring: tuple[float, float, float] | None = (
-                bar.spring.kt,
-                bar.rod.length,
-                bar.spring.free_length,
-            )
-            self._rho = names.index("rho")
-        else:
-            self._spring = None
-            self._rho = -1
+        layout = robot.layout
+        #: the springs Pinocchio lacks, as plain tuples (the hot path): the preload spring
+        #: on rho (Eq. A7) ``(index, kt, l4, l0)``, torsion springs ``(index, k, rest)``
+        self._linear = tuple(
+            (s.tree_index, s.kt, s.rod_length, s.free_length) for s in layout.linear_springs
+        )
+        self._torsion = tuple((s.tree_index, s.stiffness, s.rest) for s in layout.torsion_springs)
         self.stop = stop_law(robot)  #: the stop's torque law, None without a stop
 
     def _constraints(self, constraint_models, mu: float, max_iter: int) -> None:
@@ -138,9 +133,10 @@ class ConstrainedTree:
         and the mechanical stop's torque at ``(q, v)`` (``v = None``: at rest)."""
         f = np.zeros(self.nq) if tree_force is None else np.array(tree_force, dtype=float)
         f[self.motor_index] += tau
-        if self._spring is not None:
-            kt, l4, l0 = self._spring
-            f[self._rho] += kt * (l4 - q[self._rho] - l0)
+        for i, kt, l4, l0 in self._linear:
+            f[i] += kt * (l4 - q[i] - l0)
+        for i, k, rest in self._torsion:
+            f[i] -= k * (q[i] - rest)
         if self.stop is not None:
             self.stop.add_tree_force(f, q, np.zeros(self.nq) if v is None else v)
         return f
