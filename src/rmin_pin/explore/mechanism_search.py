@@ -20,8 +20,9 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 from rmin_pin.errors import InputError, RMinError, extra
+from rmin_pin.executor import dask_client
 from rmin_pin.explore.baselines import mechanism_baselines, write_ratios
-from rmin_pin.explore.cluster import dask_client, evaluate_on
+from rmin_pin.explore.cluster import evaluate_on
 from rmin_pin.explore.mechanism_evaluation import (
     MECHANISM_METRICS,
     MechanismSettings,

@@ -22,8 +22,9 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from rmin_pin.errors import InputError
+from rmin_pin.executor import dask_client
 from rmin_pin.explore.baselines import Baseline, mechanism_baselines, write_ratios
-from rmin_pin.explore.cluster import dask_client, evaluate_on
+from rmin_pin.explore.cluster import evaluate_on
 from rmin_pin.explore.grid import parse_values
 from rmin_pin.explore.mechanism_evaluation import (
     MechanismSettings,
