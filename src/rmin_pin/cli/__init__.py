@@ -50,8 +50,16 @@ EXIT_INTERRUPT = 130  #: Ctrl-C (128 + SIGINT), as a shell reports it
 EXIT_PIPE = 141  #: stdout closed by its reader (128 + SIGPIPE), as a shell reports it
 #: Longest error line printed [characters]; a longer message is cut, saying so.
 MAX_MESSAGE = 400
-_DOMAIN_ERRORS = (ClosureError, ConvergenceError, NoEquilibriumError, NumericalError,
-                  SingularityError, WorkspaceError, ImpactSetupError, LinkCollisionError)
+_DOMAIN_ERRORS = (
+    ClosureError,
+    ConvergenceError,
+    NoEquilibriumError,
+    NumericalError,
+    SingularityError,
+    WorkspaceError,
+    ImpactSetupError,
+    LinkCollisionError,
+)
 
 
 class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -104,19 +112,39 @@ def _version() -> str:
         return "0+unknown"
 
 
-def build_parser() -> argparse.ArgumentParser:
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, looked up only when asked (importing
+    :mod:`importlib.metadata` is a cost every other run would pay)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show program's version number and exit") -> None:  # fmt: skip
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        parser.exit(message=f"rmin-pin {_version()}\n")
+
+
+def command_modules() -> list[str]:
+    """The sub-command modules of this package (``impact_campaign`` for
+    ``rmin-pin impact-campaign``), sorted."""
+    return sorted(m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_"))
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``rmin-pin`` parser: every sub-command, or only ``command`` (a name of
+    :func:`command_modules` with ``-`` for ``_``; a run imports only its own module)."""
     parser = _Parser(
         prog="rmin-pin",
         description="R-Min robot and five-bar: statics, workspace, dynamics, control, "
         "stiffness, impacts (SI units, radians).",
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
-    parser.add_argument("--version", action="version", version=f"rmin-pin {_version()}")
+    parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
-        if info.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{__name__}.{info.name}")
+    names = command_modules()
+    own = None if command is None else command.replace("-", "_")
+    for name in [own] if own in names else names:
+        module = importlib.import_module(f"{__name__}.{name}")
         register = getattr(module, "register", None)
         if register is not None:
             register(sub)
@@ -133,7 +161,8 @@ def main(argv: list[str] | None = None) -> int:
     if refusal is not None:
         print(f"rmin-pin {rest[0]}: error: {refusal}", file=sys.stderr)
         return EXIT_INPUT
-    parser = build_parser()
+    command = next((a for a in rest if not a.startswith("-")), None)
+    parser = build_parser(command)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version (0) or a usage error (2, one line)
