@@ -27,6 +27,7 @@ from typing import Protocol
 
 import numpy as np
 
+from rmin_pin.core.compiled import CONTACT_EXTRA, use_compiled
 from rmin_pin.errors import InputError
 from rmin_pin.impact.contact.capsules import LinkGeometry
 from rmin_pin.impact.contact.foam import (
@@ -77,8 +78,9 @@ class FoamContact:
     compiled : bool
         Evaluate the default laws in one compiled pass
         (:func:`rmin_pin.impact.contact.strip_kernel.contact_kernel`: joint states, broad phase,
-        strips, tree force); False, or a law of issue 18, runs the same steps in Python
-        and numpy (:func:`rmin_pin.impact.contact.strip_grid.grid_loads`).
+        strips, tree force) once its start-up has paid (:mod:`rmin_pin.core.compiled`);
+        before, False, or a law of issue 18, the same steps in Python and numpy
+        (:func:`rmin_pin.impact.contact.strip_grid.grid_loads`).
     """
 
     def __init__(
@@ -115,11 +117,12 @@ class FoamContact:
         self, q, dq, xi: float, dxi: float, details: bool = False, energy: bool = False
     ) -> ContactState:
         """Contact at the tree state ``(q, q')`` and impactor ``(xi, xi')``."""
-        if self.compiled:
+        fast = self.compiled and use_compiled(CONTACT_EXTRA)  # once numba's start-up pays
+        if fast:
             state = self._compiled(q, dq, xi, dxi, details, energy)
             if state is not None:
                 return state
-        return self._python(q, dq, xi, dxi, details, energy)
+        return self._python(q, dq, xi, dxi, details, energy, fast)
 
     def _compiled(self, q, dq, xi, dxi, details, energy) -> ContactState | None:
         """The contact by :func:`contact_kernel` (None: a capsule along n, use Python)."""
@@ -143,14 +146,16 @@ class FoamContact:
         if not details:
             return state
         kept = np.flatnonzero(keep).tolist()
-        caps = [Capsule(E[k, 0], E[k, 1], E[k, 2], E[k, 3], 0.0, 0.0, 0.0, 0.0, 0.0)
-                for k in kept]  # only the end points are read (centre, first point)
+        caps = [
+            Capsule(E[k, 0], E[k, 1], E[k, 2], E[k, 3], 0.0, 0.0, 0.0, 0.0, 0.0) for k in kept
+        ]  # only the end points are read (centre, first point)
         sums = StripSums(S[kept], total, diss, dmax, active, kept.index(jd), sd, elastic)
         loads = assemble_loads(caps, grid, sums, details=True)
         return _with_details(state, loads, [self.geometry.names[k] for k in kept])
 
-    def _python(self, q, dq, xi, dxi, details, energy) -> ContactState:
-        """The same contact in Python and numpy (the laws of issue 18; the cross-check)."""
+    def _python(self, q, dq, xi, dxi, details, energy, compiled=False) -> ContactState:
+        """The same contact in Python and numpy (the laws of issue 18; the cross-check);
+        ``compiled``: the strips of the default laws by the kernel (``strip_kernel``)."""
         g = self.geometry
         pts, vel = g.joint_states(q, dq)
         nx, nz = self._n
@@ -186,7 +191,7 @@ class FoamContact:
             (ax, az), (bx, bz) = pts[li][m], pts[li][m + 1]
             (vax, vaz), (vbx, vbz) = vel[li][m], vel[li][m + 1]
             caps.append(Capsule(ax, az, bx, bz, self._radius[k], vax, vaz, vbx, vbz))
-        loads = grid_loads(caps, self._grid, surface, dxi, details, energy, self.compiled)
+        loads = grid_loads(caps, self._grid, surface, dxi, details, energy, compiled)
         if loads is None:  # a capsule along n: the reference narrow phase
             return self._reference_narrow(pts, vel, keep, xi, dxi, details, energy)
         if not isinstance(loads, GridLoads):
@@ -220,8 +225,9 @@ class FoamContact:
         wb = loads.s[:, None] * wf
         wa = wf - wb
         c, K = loads.capsule, len(keep)
-        sums = [np.bincount(c, weights=w, minlength=K) for w in (wa[:, 0], wa[:, 1],
-                                                                  wb[:, 0], wb[:, 1])]
+        sums = [
+            np.bincount(c, weights=w, minlength=K) for w in (wa[:, 0], wa[:, 1], wb[:, 0], wb[:, 1])
+        ]
         forces = [
             (keep[i], (-sums[0][i], -sums[1][i]), (-sums[2][i], -sums[3][i])) for i in range(K)
         ]
