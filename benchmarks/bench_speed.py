@@ -215,7 +215,9 @@ def worker() -> None:
 # ------------------------------------------------------------------ driver side
 class Worker:
     def __init__(self, src: str) -> None:
-        env = {**os.environ, "PYTHONPATH": src}
+        # the compiled kernels from the first call: these figures are a warm process's
+        # (rmin_pin.core.compiled; bench_startup.py has the whole process, rule included)
+        env = {**os.environ, "PYTHONPATH": src, "RMIN_PIN_COMPILED": "1"}
         self.p = subprocess.Popen(
             [sys.executable, str(HERE), "--worker"], env=env, stdin=subprocess.PIPE,
             stdout=subprocess.PIPE, text=True,
