@@ -26,6 +26,7 @@ HEAVY = ("matplotlib", "scipy", "numba", "pandas", "dask", "distributed", "meshc
 def _modules(code: str) -> set[str]:
     """``sys.modules`` after running ``code`` in a fresh interpreter on this tree."""
     env = {**os.environ, "PYTHONPATH": str(SRC)}
+    env.pop("RMIN_PIN_COMPILED", None)  # a user's process (conftest forces the kernels on)
     script = f"{code}\nimport json, sys\nprint(json.dumps(sorted(sys.modules)))"
     out = subprocess.run([sys.executable, "-c", script], env=env, check=True,
                          capture_output=True, text=True).stdout  # fmt: skip
@@ -92,7 +93,27 @@ def test_impact_run_imports_only_its_path(tmp_path):
     )
     modules = _modules(code)
     assert (tmp_path / "out" / "impact.png").is_file()  # the figure is still drawn
-    unused = ("scipy.signal", "scipy.optimize", "scipy.integrate", "scipy.interpolate",
+    unused = ("scipy.linalg", "scipy.signal", "scipy.optimize", "scipy.integrate", "numba",
               "pandas", "dask", "meshcat", "mujoco", "rmin_pin.explore", "rmin_pin.report",
               "rmin_pin.safety.safety_map", "rmin_pin.cli.report")  # fmt: skip
-    assert _present(modules, unused) == []
+    # scipy.linalg._flapack is loaded alone (rmin_pin.core.lapack): not the package
+    assert _present(modules - {"scipy.linalg._flapack"}, unused) == []
+    assert "scipy.linalg._flapack" in modules
+
+
+def test_lapack_routines_are_scipys_own():
+    """The routines loaded without ``scipy.linalg``'s ``__init__`` are the objects
+    ``scipy.linalg.lapack`` serves once the package is imported, and scipy works."""
+    code = (
+        "import sys\n"
+        "from rmin_pin.core import lapack\n"
+        "mine = [getattr(lapack, r) for r in lapack.ROUTINES]\n"
+        "assert 'scipy.linalg' not in sys.modules\n"
+        "import numpy as np, scipy.linalg\n"
+        "assert all(m is getattr(scipy.linalg.lapack, r) for m, r in zip(mine, lapack.ROUTINES))\n"
+        "a = np.array([[4.0, 1.0], [1.0, 3.0]]); b = np.array([1.0, 2.0])\n"
+        "x = lapack.dgesv(a, b)[2]\n"
+        "assert np.array_equal(x, scipy.linalg.solve(a, b)) or np.allclose(x, [1 / 11, 7 / 11])\n"
+        "assert np.allclose(a @ x, b, rtol=1e-14, atol=0)\n"
+    )
+    _modules(code)
