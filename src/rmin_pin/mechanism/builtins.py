@@ -140,6 +140,12 @@ def _three_rrr_configurations(ra, rb, l1, l2) -> tuple[ContactConfiguration, ...
     * ``distal_normal`` / ``distal_down``: the middle of the distal link of leg 1 (the
       lower leg), hit by an IFMD normal to the link away from the robot (``B1 -> C1``
       turned by +90 deg, -53.1 deg at home), moving along that normal or along -z.
+
+    Default speeds: the 3.0 N m motors already hold 2.6 N m at home and the approach
+    runs up from below the pose, so the run-up must stay in the torque-limited
+    workspace (it ends 0.07 m below home along -z): ``platform_up`` 0.1 m/s on a
+    2 m/s^2 ramp (0.2 m/s saturates), ``platform_out`` 0.5 m/s on 8 m/s^2 (0.8 m/s
+    saturates), the distal impacts 1.0 m/s on the default ramp (``docs/mechanisms.md``).
     """
     home, a1 = (0.0, 0.0, 0.0), THREE_RRR_ALPHA[0]
     b1 = (rb * math.cos(a1), rb * math.sin(a1))
@@ -150,8 +156,8 @@ def _three_rrr_configurations(ra, rb, l1, l2) -> tuple[ContactConfiguration, ...
     up, out, down = math.pi / 2, -math.pi / 6, -math.pi / 2
     mid = f"distal_1@{l2 / 2:g}"
     return (
-        ContactConfiguration("platform_up", "platform", up, up, output=home),
-        ContactConfiguration("platform_out", "platform", out, out, output=home),
+        ContactConfiguration("platform_up", "platform", up, up, home, speed=0.1, accel=2.0),
+        ContactConfiguration("platform_out", "platform", out, out, home, speed=0.5, accel=8.0),
         ContactConfiguration("distal_normal", mid, normal, normal, home, arm=("B1", "C1")),
         ContactConfiguration("distal_down", mid, down, normal, home, arm=("B1", "C1")),
     )

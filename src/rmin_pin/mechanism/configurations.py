@@ -89,6 +89,10 @@ class ContactConfiguration:
         Default ISO/TS 15066 body region (``"head"``).
     speed : float
         Default contact speed [m/s], > 0.
+    accel : float or None
+        Default peak acceleration of the approach ramp [m/s^2], > 0 (None: the
+        scenario's, 25 m/s^2): a mechanism whose motors have little torque to spare at
+        the pose needs a gentler run-up.
     arm : tuple of (str, str) or None
         Two named points whose segment's normal is the IFMD axis computed from the
         pose (:func:`arm_normal`), for comparison with ``theta_c``.
@@ -103,6 +107,7 @@ class ContactConfiguration:
     body_region: str = DEFAULT_BODY_REGION
     speed: float = DEFAULT_SPEED
     arm: tuple[str, str] | None = None
+    accel: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -132,6 +137,11 @@ class ContactConfiguration:
         if not v > 0:
             raise ModelError(f"{what}: speed {v} must be > 0 [m/s]")
         object.__setattr__(self, "speed", v)
+        if self.accel is not None:
+            a = _number(f"{what}: accel", self.accel)
+            if not a > 0:
+                raise ModelError(f"{what}: accel {a} must be > 0 [m/s^2]")
+            object.__setattr__(self, "accel", a)
         if self.arm is not None:
             arm = self.arm
             if (

@@ -23,7 +23,7 @@ The YAML file holds the five keys of Gepetto's example-parallel-robots
       gravity: 9.81
       configurations: [{name: platform_up, point: platform, theta_e: 1.5708,
                         theta_c: 1.5708, output: [0, 0, 0], body_region: head,
-                        speed: 1.0}, ...]  # or actuated: [...]; arm: [B1, C1]
+                        speed: 0.1, accel: 2.0}, ...]  # or actuated: [...]; arm: [B1, C1]
 
 Every key is read and checked: an unknown or missing key, a wrong type, or the
 convention's keys disagreeing with the ``rmin_pin`` ones (frame pairs, ``'3d'`` for a
@@ -92,6 +92,7 @@ _CONFIG_KEYS = (
     "body_region",
     "speed",
     "arm",
+    "accel",
 )
 _REQUIRED = ("format", "name", "urdf", "closures", "actuated", "output", "home")
 
@@ -158,6 +159,8 @@ def _config_dict(c: ContactConfiguration) -> dict[str, Any]:
     d.update(body_region=c.body_region, speed=c.speed)
     if c.arm is not None:
         d["arm"] = list(c.arm)
+    if c.accel is not None:
+        d["accel"] = c.accel
     return d
 
 
@@ -348,6 +351,8 @@ def _configurations(r: _Reader, data) -> tuple[ContactConfiguration, ...]:
                     ),
                     speed=r.number(f"{w}.speed", c.get("speed", DEFAULT_SPEED)),
                     arm=arm,
+                    accel=None if c.get("accel") is None
+                    else r.number(f"{w}.accel", c["accel"]),
                     **poses,
                 )
             )
