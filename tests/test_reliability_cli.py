@@ -491,7 +491,6 @@ def test_one_default_per_quantity_in_the_cli_and_the_library():
         ("track", "substeps"): lib(track, "substeps"),
         ("track", "t_before"): lib(track, "t_before"),
         ("track", "t_after"): lib(track, "t_after"),
-        ("impact", "speed"): ImpactScenario.speed,
         ("impact", "config"): ImpactScenario.config,
         ("impact", "body"): ImpactScenario.body,
         ("impact", "orientation"): ImpactScenario.orientation,
@@ -505,6 +504,9 @@ def test_one_default_per_quantity_in_the_cli_and_the_library():
     assert math.radians(detector) == pytest.approx(ImpactScenario.detector_threshold, rel=1e-15)
     # the RK4 step near the foam: the CLI leaves it to the library (it had 0.2 ms of its own)
     assert _defaults("impact")["dt_contact"] is None
+    # speed and ramp too: the family's ImpactScenario.speed / .accel, a mechanism
+    # configuration's own speed and accel (tests/test_mechanism_configurations_physics.py)
+    assert _defaults("impact")["speed"] is None and _defaults("impact")["accel"] is None
     assert ImpactScenario.dt_contact == pytest.approx(5e-4, rel=1e-15)  # docs/impact.md
 
 

@@ -17,8 +17,6 @@ from rmin_pin.mechanism.builtins import MECHANISM_NAMES
 from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 from rmin_pin.robots.embedded import save_result
 
-_ACCEL = 25.0  # [m/s^2], default peak acceleration of the approach ramp
-
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -52,13 +50,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--accel", type=float, default=None,
-        help="peak acceleration of the approach ramp [m/s^2] (default 25; a mechanism's "
-        "configuration may name its own)",
+        help="peak acceleration of the approach ramp [m/s^2] (default: the library's "
+        "ImpactScenario.accel, 25; a mechanism's configuration may name its own)",
     )  # fmt: skip
     p.add_argument("--body", choices=tuple(BODY_PARTS), default="head")
     p.add_argument(
         "--speed", type=float, default=None,
-        help="ve(tc) [m/s] (default 1.0; a mechanism's: its configuration's speed)",
+        help="ve(tc) [m/s] (default: the library's ImpactScenario.speed, 1.0; a "
+        "mechanism's: its configuration's speed)",
     )  # fmt: skip
     p.add_argument(
         "--orientation",
@@ -142,7 +141,7 @@ def run_mechanism_impact(mm, args: argparse.Namespace) -> int:
         raise InputError("a mechanism's impact runs the default model on its tree plant "
                          "(--plant, --model)")
     cfg = mm.mechanism.configuration(args.config)  # its defaults (an unknown name fails)
-    accel = (cfg.accel or _ACCEL) if args.accel is None else args.accel
+    accel = (cfg.accel or MechanismImpactScenario.accel) if args.accel is None else args.accel
     scenario = MechanismImpactScenario(
         mechanism=mm.mechanism, config=args.config, body=args.body,
         speed=cfg.speed if args.speed is None else args.speed, accel=accel,
@@ -199,12 +198,12 @@ def run(args: argparse.Namespace) -> int:
         robot=design_from_args(args),
         config=args.config,
         body=args.body,
-        speed=1.0 if args.speed is None else args.speed,
+        speed=ImpactScenario.speed if args.speed is None else args.speed,
         orientation=args.orientation,
         ifmd_overrides=tuple(overrides),
         detector_threshold=math.radians(args.detector_deg),
         plant=args.plant,
-        accel=_ACCEL if args.accel is None else args.accel,
+        accel=ImpactScenario.accel if args.accel is None else args.accel,
         **({} if args.dt_contact is None else {"dt_contact": args.dt_contact}),
     )
     if args.permissible:

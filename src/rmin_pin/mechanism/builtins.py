@@ -144,8 +144,9 @@ def _three_rrr_configurations(ra, rb, l1, l2) -> tuple[ContactConfiguration, ...
     Default speeds: the 3.0 N m motors already hold 2.6 N m at home and the approach
     runs up from below the pose, so the run-up must stay in the torque-limited
     workspace (it ends 0.07 m below home along -z): ``platform_up`` 0.1 m/s on a
-    2 m/s^2 ramp (0.2 m/s saturates), ``platform_out`` 0.5 m/s on 8 m/s^2 (0.8 m/s
-    saturates), the distal impacts 1.0 m/s on the default ramp (``docs/mechanisms.md``).
+    2 m/s^2 ramp (0.15 m/s saturates), ``platform_out`` 0.5 m/s on 8 m/s^2 (0.8 m/s
+    saturates), the distal impacts 1.0 m/s on the default ramp (1.5 m/s fails; runs
+    measured, ``docs/mechanisms.md``).
     """
     home, a1 = (0.0, 0.0, 0.0), THREE_RRR_ALPHA[0]
     b1 = (rb * math.cos(a1), rb * math.sin(a1))
