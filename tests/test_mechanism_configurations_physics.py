@@ -198,3 +198,20 @@ def test_cli_impact_runs_at_the_configuration_defaults(tmp_path, capsys, mech, n
     assert math.isfinite(printed["peak_force_N"]) and printed["peak_force_N"] > 0
     cfg = builtin_mechanism(mech).configuration(name)
     assert saved["ee_speed_m_s"] == pytest.approx(cfg.speed, rel=0.02)
+
+
+def test_a_configuration_approach_ramp_is_checked_and_kept_by_the_yaml(tmp_path):
+    from rmin_pin.errors import ModelError
+    from rmin_pin.mechanism.configurations import ContactConfiguration
+    from rmin_pin.mechanism.files import write_mechanism
+
+    with pytest.raises(ModelError, match="accel 0.0 must be > 0"):
+        ContactConfiguration("up", "platform", 1.0, 1.0, output=(0.0, 0.0, 0.0), accel=0.0)
+    m = builtin_mechanism("3rrr")
+    assert m.configuration("platform_up").accel == 2.0
+    assert m.configuration("distal_normal").accel is None  # the scenario's 25 m/s^2
+    folder = tmp_path / "m"
+    write_mechanism(m, folder)
+    back = load_mechanism(folder).mechanism
+    assert back.configuration("platform_up").accel == 2.0
+    assert back.mechanism_hash == m.mechanism_hash
