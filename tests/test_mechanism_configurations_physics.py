@@ -51,7 +51,7 @@ independent second computation (issue 23: "a test per new configuration").
 (c) **Defaults**: the CLI-equivalent run (``rmin-pin impact --robot M --config C``, the
     configuration's default speed) exits 0 with a finite peak.
 
-Runtime: 25 tests, 41 s of CPU (54 s wall on the 2 shared cores at load 7); the
+Runtime: 26 tests, 38-41 s of CPU (44-54 s wall on the 2 shared cores, load 2-7); the
 simulations of (b) are short (40 ms after contact, a two-strip pad), (c) is 60 % of it.
 """
 
