@@ -19,10 +19,12 @@ from rmin_pin.errors import InputError
 from rmin_pin.mechanism.builtins import mechanism_keys, rmin_torsion, three_rrr
 from rmin_pin.robots.registry import robot_parameters
 
-#: The built-ins' content hashes on main without keys (issue 22's numbers and the impact
-#: configurations of issue 23 item 2), computed on main's generators before the merge.
-HASH_3RRR = "dc8f874f08bc01d971aa84ecd319cb0f064183a83fa75ff8fa66dd9aeee02984"
-HASH_TORSION = "da65d97686da1faf839b6f3014cbf6b8bc317a2410bfccc12d5c6cef5245c9dc"
+#: The built-ins' content hashes without keys, pinned: a change of a generator's defaults
+#: must show here. Re-pinned once, on purpose, when the impact configurations gained
+#: their approach ramp ``accel`` and the 3-RRR platform configurations their feasible
+#: default speeds (issue 23).
+HASH_3RRR = "8f7f124742a4725b1e378128f4866bbd0519514c9ef20c044f5f1d4fa4da460f"
+HASH_TORSION = "11b29e29c0192a05be9a27225ece8847776250ff913cc24402662b636cec3587"
 
 
 # ------------------------------------------------------------------ generator keys
