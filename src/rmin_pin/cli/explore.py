@@ -154,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
     from rmin_pin.explore.sweep import explore
 
     if args.mechanism is not None or args.robot in MECHANISM_NAMES:
-        from rmin_pin.cli.explore_mechanism import run_mechanism_explore
+        from rmin_pin.cli._explore_mechanism import run_mechanism_explore
 
         return run_mechanism_explore(args)
     if args.metrics is None:
