@@ -69,6 +69,8 @@ class PointRef:
     joint: int
     offset: np.ndarray
     mask: np.ndarray  #: 1 for the velocities that move it (nv,)
+    #: ``(v, joint, revolute, w_v, axis)`` of each velocity that moves it (point_jacobian)
+    columns: tuple = ()
 
 
 class MechanismModel:
@@ -259,7 +261,12 @@ class MechanismModel:
         for s in model.supports[joint]:
             if s > 0:
                 mask[model.joints[s].idx_v] = 1.0
-        return PointRef(fid, joint, local, mask)
+        columns = tuple(
+            (int(v), int(self.v_joint[v]), bool(self.revolute[v]), float(self.w[v]),
+             self.prismatic_axis[v].copy())
+            for v in np.flatnonzero(mask)
+        )  # fmt: skip
+        return PointRef(fid, joint, local, mask, columns)
 
     def contact_ref(self, name: str) -> PointRef:
         """A contact point by name: a named point, ``"output"``, a frame of the URDF (its
@@ -389,14 +396,16 @@ class MechanismModel:
         pos = self.position(p)
         J = np.zeros((2, self.n))
         oMi = self.data.oMi
-        for v in np.flatnonzero(p.mask):
-            M = oMi[int(self.v_joint[v])]
-            if self.revolute[v]:
-                r = pos - M.translation[[0, 2]]
-                J[:, v] = self.w[v] * np.array([-r[1], r[0]])
+        px, pz = float(pos[0]), float(pos[1])
+        for v, joint, revolute, w, axis in p.columns:
+            M = oMi[joint]
+            if revolute:
+                t = M.translation
+                J[0, v] = w * -(pz - t[2])
+                J[1, v] = w * (px - t[0])
             else:
-                a = M.rotation @ self.prismatic_axis[v]
-                J[:, v] = a[[0, 2]]
+                a = M.rotation @ axis
+                J[0, v], J[1, v] = a[0], a[2]
         return pos, J
 
     def contracted_hessian(self, p: PointRef, J: np.ndarray, f: np.ndarray) -> np.ndarray:

@@ -184,6 +184,7 @@ class MechanismController(ComputedTorqueController):
         self._stopped = None
         self.na = robot.motor_index.size
         self._q_hat = reference.q0.copy()
+        self._dyn = None
         self.reset()
         z = np.zeros(self.na)
         self._integral, self._tau, self._last_error = z, z.copy(), z.copy()
@@ -196,12 +197,18 @@ class MechanismController(ComputedTorqueController):
         q = close_dependent(rob.mm, c, qg, self._q_hat)
         self._q_hat = q
         dqg = np.concatenate([dqa, np.zeros(len(rob.held))])
-        return q, mechanism_reduced_dynamics(rob.mm, c, q, dqg).q_dot
+        dyn = mechanism_reduced_dynamics(rob.mm, c, q, dqg)
+        self._dyn = dyn  # the reduced model at (q^, q^'), reused by decoupling
+        return q, dyn.q_dot
 
     def decoupling(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(Lambda, b)`` of Eq. (21) at the tree state ``(q, q')``."""
-        c = self.mech.coords
-        dyn = mechanism_reduced_dynamics(self.mech.mm, c, q, v[c.generalized])
+        """``(Lambda, b)`` of Eq. (21) at the tree state ``(q, q')`` (the estimate's
+        reduced model when ``(q, q')`` is the last estimate: ``S qg'`` has ``qg'`` in its
+        generalised rows exactly)."""
+        dyn = self._dyn
+        if dyn is None or q is not self._q_hat or v is not dyn.q_dot:
+            c = self.mech.coords
+            dyn = mechanism_reduced_dynamics(self.mech.mm, c, q, v[c.generalized])
         return dyn.decoupling(self.na)
 
     def settle(self, plant, q0: np.ndarray) -> bool:
