@@ -48,7 +48,14 @@ from rmin_pin.impact.contact.strip_grid import (
     grid_loads,
 )
 
-__all__ = ["ContactModel", "FoamContact", "ReferenceContact", "contact_model", "CONTACT_MODELS"]
+__all__ = [
+    "ContactModel",
+    "FoamContact",
+    "CapsuleContact",
+    "ReferenceContact",
+    "contact_model",
+    "CONTACT_MODELS",
+]
 
 CONTACT_MODELS = ("fast", "reference")
 _LATERAL_MARGIN = 0.01  # [m] capsules this close beside the face count for the gap
@@ -137,17 +144,8 @@ class FoamContact:
         )  # fmt: skip
         if status == kernel.FLAT:
             return None
-        if status == kernel.GAP:
-            return ContactState(Q, 0.0, 0.0, 0.0, gap, 0.0, 0)
-        state = ContactState(Q, total, elastic, diss, -dmax, dmax, active)
-        if not details:
-            return state
-        kept = np.flatnonzero(keep).tolist()
-        caps = [Capsule(E[k, 0], E[k, 1], E[k, 2], E[k, 3], 0.0, 0.0, 0.0, 0.0, 0.0)
-                for k in kept]  # only the end points are read (centre, first point)
-        sums = StripSums(S[kept], total, diss, dmax, active, kept.index(jd), sd, elastic)
-        loads = assemble_loads(caps, grid, sums, details=True)
-        return _with_details(state, loads, [self.geometry.names[k] for k in kept])
+        out = (status, gap, total, diss, dmax, active, jd, sd, elastic)
+        return _kernel_state(out, Q, S, E, keep, grid, self.geometry.names, details)
 
     def _python(self, q, dq, xi, dxi, details, energy) -> ContactState:
         """The same contact in Python and numpy (the laws of issue 18; the cross-check)."""
@@ -249,6 +247,80 @@ class ReferenceContact:
         return foam_contact(seg, self.face, self.ifmd, xi, dxi, nq, details, energy)
 
 
+class CapsuleContact:
+    """The compiled contact of capsules given with their tree Jacobians (any mechanism).
+
+    The geometry (:class:`rmin_pin.impact.scenario.mechanism_robot.MechanismGeometry`)
+    gives the capsules' end points, rates and Jacobians (``capsule_states``); the kernel
+    of the family's legs (:func:`rmin_pin.impact.contact.strip_kernel.capsule_kernel`:
+    broad phase, strips, end-point forces) evaluates them, and the end-point forces
+    become the tree generalised force ``Q = sum J(X)^T F(X)``. A law of issue 18 or a
+    capsule along ``n`` goes to :class:`ReferenceContact` (the cross-check).
+
+    Parameters
+    ----------
+    geometry : MechanismGeometry
+    face : Face
+    ifmd : IFMD
+    """
+
+    def __init__(self, geometry, face: Face, ifmd: IFMD) -> None:
+        self.geometry = geometry
+        self.face = face
+        self.ifmd = ifmd
+        self._grid = StripGrid(face, ifmd)
+        self._reference = ReferenceContact(geometry, face, ifmd)
+        half = 0.5 * face.strip_width
+        self._face = np.array([float(face.n[0]), float(face.n[1]), float(face.t[0]),
+                               float(face.t[1]), float(face.y[0]) - half,
+                               float(face.y[-1]) + half, _LATERAL_MARGIN])  # fmt: skip
+        self._radius = np.asarray(geometry.radius, dtype=float)
+        K = self._radius.size
+        self._buffers = (np.empty((K, 6)), np.empty((K, 4)), np.empty(K, dtype=np.bool_))
+
+    def __call__(
+        self, q, dq, xi: float, dxi: float, details: bool = False, energy: bool = False
+    ) -> ContactState:
+        """Contact at the tree state ``(q, q')`` and impactor ``(xi, xi')``."""
+        grid = self._grid
+        if grid.options:
+            return self._reference(q, dq, xi, dxi, details, energy)
+        from rmin_pin.impact.contact import strip_kernel as kernel
+
+        ends, rates, J = self.geometry.capsule_states(q, dq)
+        S, F, keep = self._buffers
+        out = kernel.capsule_kernel(
+            ends, rates, self._radius, self._face, grid.y, self.face.surface + xi, dxi,
+            grid.kw, grid.chi, grid.linear, energy, S, F, keep,
+        )  # fmt: skip
+        if out[0] == kernel.FLAT:
+            return self._reference(q, dq, xi, dxi, details, energy)
+        nq = J.shape[2]
+        Q = F.reshape(-1) @ J.reshape(-1, nq) if out[0] == kernel.LOADED else np.zeros(nq)
+        return _kernel_state(out, Q, S, ends, keep, grid, self.geometry.names, details)
+
+
+def _kernel_state(out, Q, S, E, keep, grid: StripGrid, names, details: bool) -> ContactState:
+    """The :class:`ContactState` of a kernel's output ``out`` (status, gap, force,
+    dissipation, max depth, active strips, deepest capsule, its s, elastic energy), the
+    tree force ``Q``, the sums ``S`` (K, 6), the end points ``E`` (K, 4) and the kept
+    capsules ``keep`` (K,) of the capsules ``names``."""
+    from rmin_pin.impact.contact.strip_kernel import GAP
+
+    status, gap, total, diss, dmax, active, jd, sd, elastic = out
+    if status == GAP:
+        return ContactState(Q, 0.0, 0.0, 0.0, gap, 0.0, 0)
+    state = ContactState(Q, total, elastic, diss, -dmax, dmax, active)
+    if not details:
+        return state
+    kept = np.flatnonzero(keep).tolist()
+    caps = [Capsule(E[k, 0], E[k, 1], E[k, 2], E[k, 3], 0.0, 0.0, 0.0, 0.0, 0.0)
+            for k in kept]  # only the end points are read (centre, first point)
+    sums = StripSums(S[kept], total, diss, dmax, active, kept.index(jd), sd, elastic)
+    loads = assemble_loads(caps, grid, sums, details=True)
+    return _with_details(state, loads, [names[k] for k in kept])
+
+
 def _with_details(state: ContactState, loads: GridLoads, names: list[str]) -> ContactState:
     """``state`` with the details of ``loads`` (assembled with ``details=True``): centre of
     pressure, the link carrying the peak, the first point, the force on each link
@@ -266,6 +338,8 @@ def _with_details(state: ContactState, loads: GridLoads, names: list[str]) -> Co
 def contact_model(kind: str, geometry: LinkGeometry, face: Face, ifmd: IFMD) -> ContactModel:
     """The contact evaluation ``kind`` in :data:`CONTACT_MODELS`."""
     if kind == "fast":
+        if not isinstance(geometry, LinkGeometry):  # capsules with Jacobians: a mechanism's
+            return CapsuleContact(geometry, face, ifmd)
         return FoamContact(geometry, face, ifmd)
     if kind == "reference":
         return ReferenceContact(geometry, face, ifmd)

@@ -31,7 +31,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["strip_kernel", "contact_kernel", "GAP", "FLAT", "LOADED"]
+__all__ = ["strip_kernel", "capsule_kernel", "contact_kernel", "GAP", "FLAT", "LOADED"]
 
 LOADED, GAP, FLAT = 0, 1, 2  # kernel status: loads, no strip loaded (gap), capsule along n
 _MAX_SLOPE = 5.0  # as in rmin_pin.impact.contact.foam
@@ -161,15 +161,9 @@ def strip_kernel(
 
 
 @njit(cache=True)
-def contact_kernel(
-    q: np.ndarray,
-    dq: np.ndarray,
-    base: np.ndarray,
-    idx: np.ndarray,
-    lengths: np.ndarray,
-    joints: np.ndarray,
-    seg_leg: np.ndarray,
-    seg_m: np.ndarray,
+def capsule_kernel(
+    ends: np.ndarray,
+    rates: np.ndarray,
     radius: np.ndarray,
     face: np.ndarray,
     y: np.ndarray,
@@ -179,53 +173,34 @@ def contact_kernel(
     chi: float,
     linear: bool,
     energy: bool,
-    Q: np.ndarray,
     sums: np.ndarray,
-    ends: np.ndarray,
+    forces: np.ndarray,
     keep: np.ndarray,
 ):  # pragma: no cover - compiled
-    """:class:`rmin_pin.impact.contact.model.FoamContact` in one pass: joint states (Eq. 1),
-    broad phase, :func:`strip_kernel` on the kept capsules, tree generalised force.
+    """The contact of any list of capsules with the face: broad phase, :func:`strip_kernel`
+    on the kept capsules, the forces at their end points.
 
-    ``base`` (L, 2), ``idx`` / ``lengths`` (L, J) and ``joints`` (L,) describe the legs
-    (:class:`rmin_pin.impact.contact.capsules.LinkGeometry`), ``seg_leg`` / ``seg_m`` / ``radius``
-    (K,) the capsules, ``face`` = ``(nx, nz, tx, tz, y_lo, y_hi, margin)``. Fills ``Q``
-    (nq), ``sums`` (K, 6) as :func:`strip_kernel` (zero for the capsules not kept),
-    ``ends`` (K, 4) the end points and ``keep`` (K,) the broad phase's choice; returns
-    ``(status, gap, force, dissipation, max_depth, active, j_deep, s_deep, elastic)``
-    with ``j_deep`` an index into the K capsules.
+    ``ends`` (K, 4) ``ax az bx bz`` and ``rates`` (K, 4) ``vax vaz vbx vbz`` are the
+    capsules' end points and their velocities, ``radius`` (K,) their radii (the R-Min
+    family's leg links, :func:`contact_kernel`, or any mechanism's links), ``face`` =
+    ``(nx, nz, tx, tz, y_lo, y_hi, margin)``. Fills ``sums`` (K, 6) as :func:`strip_kernel`,
+    ``forces`` (K, 4) ``Fax Faz Fbx Fbz`` (``F_a = -sum (1 - s) f g``, ``F_b = -sum s f g``;
+    zero for the capsules not kept) and ``keep`` (K,) the broad phase's choice; returns
+    ``(status, gap, force, dissipation, max_depth, active, j_deep, s_deep, elastic)`` with
+    ``j_deep`` an index into the K capsules.
     """
     nx, nz, tx, tz = face[0], face[1], face[2], face[3]
     y_lo, y_hi, margin = face[4], face[5], face[6]
-    L, J = idx.shape
-    pts = np.zeros((L, J + 1, 2))
-    vel = np.zeros((L, J + 1, 2))
-    for li in range(L):
-        x, z = base[li, 0], base[li, 1]
-        vx = vz = th = w = 0.0
-        pts[li, 0, 0], pts[li, 0, 1] = x, z
-        for j in range(joints[li]):
-            th += q[idx[li, j]]
-            w += dq[idx[li, j]]
-            c, s = lengths[li, j] * math.cos(th), lengths[li, j] * math.sin(th)
-            x += c
-            z += s
-            vx -= s * w
-            vz += c * w
-            pts[li, j + 1, 0], pts[li, j + 1, 1] = x, z
-            vel[li, j + 1, 0], vel[li, j + 1, 1] = vx, vz
-    K = seg_leg.shape[0]
-    for i in range(Q.shape[0]):
-        Q[i] = 0.0
+    K = ends.shape[0]
     best = -math.inf
     nkeep = 0
     for k in range(K):
-        li, m = seg_leg[k], seg_m[k]
-        ax, az, bx, bz = pts[li, m, 0], pts[li, m, 1], pts[li, m + 1, 0], pts[li, m + 1, 1]
-        ends[k, 0], ends[k, 1], ends[k, 2], ends[k, 3] = ax, az, bx, bz
+        ax, az, bx, bz = ends[k, 0], ends[k, 1], ends[k, 2], ends[k, 3]
         keep[k] = False
         for c6 in range(6):
             sums[k, c6] = 0.0
+        for c4 in range(4):
+            forces[k, c4] = 0.0
         r = radius[k]
         at, bt = ax * tx + az * tz, bx * tx + bz * tz
         reach = r + margin
@@ -253,12 +228,10 @@ def contact_kernel(
     i = 0
     for k in range(K):
         if keep[k]:
-            li, m = seg_leg[k], seg_m[k]
             for c4 in range(4):
                 caps[i, c4] = ends[k, c4]
+                caps[i, 5 + c4] = rates[k, c4]
             caps[i, 4] = radius[k]
-            caps[i, 5], caps[i, 6] = vel[li, m, 0], vel[li, m, 1]
-            caps[i, 7], caps[i, 8] = vel[li, m + 1, 0], vel[li, m + 1, 1]
             kept[i] = k
             i += 1
     part = np.empty((nkeep, 6))
@@ -272,12 +245,91 @@ def contact_kernel(
         for c6 in range(6):
             sums[k, c6] = part[i, c6]
         S0, S1, S2, S3 = part[i, 0], part[i, 1], part[i, 2], part[i, 3]
-        fax, faz = -(nx * (S0 - S1) + tx * (S2 - S3)), -(nz * (S0 - S1) + tz * (S2 - S3))
-        fbx, fbz = -(nx * S1 + tx * S3), -(nz * S1 + tz * S3)
+        forces[k, 0] = -(nx * (S0 - S1) + tx * (S2 - S3))
+        forces[k, 1] = -(nz * (S0 - S1) + tz * (S2 - S3))
+        forces[k, 2] = -(nx * S1 + tx * S3)
+        forces[k, 3] = -(nz * S1 + tz * S3)
+    return LOADED, 0.0, total, diss, dmax, active, kept[jd], sd, elastic
+
+
+@njit(cache=True)
+def contact_kernel(
+    q: np.ndarray,
+    dq: np.ndarray,
+    base: np.ndarray,
+    idx: np.ndarray,
+    lengths: np.ndarray,
+    joints: np.ndarray,
+    seg_leg: np.ndarray,
+    seg_m: np.ndarray,
+    radius: np.ndarray,
+    face: np.ndarray,
+    y: np.ndarray,
+    surface: float,
+    dxi: float,
+    kw: float,
+    chi: float,
+    linear: bool,
+    energy: bool,
+    Q: np.ndarray,
+    sums: np.ndarray,
+    ends: np.ndarray,
+    keep: np.ndarray,
+):  # pragma: no cover - compiled
+    """:class:`rmin_pin.impact.contact.model.FoamContact` on the R-Min family's legs in one
+    pass: the capsules' end points and rates in closed form along each leg (Eq. 1),
+    :func:`capsule_kernel` on them, the tree generalised force
+    ``Q_ik = sum (X - O_ik) x F`` of the end-point forces.
+
+    ``base`` (L, 2), ``idx`` / ``lengths`` (L, J) and ``joints`` (L,) describe the legs
+    (:class:`rmin_pin.impact.contact.capsules.LinkGeometry`), ``seg_leg`` / ``seg_m`` / ``radius``
+    (K,) the capsules, ``face`` as :func:`capsule_kernel`. Fills ``Q`` (nq), ``sums``
+    (K, 6), ``ends`` (K, 4) the end points and ``keep`` (K,); returns what
+    :func:`capsule_kernel` returns.
+    """
+    L, J = idx.shape
+    pts = np.zeros((L, J + 1, 2))
+    vel = np.zeros((L, J + 1, 2))
+    for li in range(L):
+        x, z = base[li, 0], base[li, 1]
+        vx = vz = th = w = 0.0
+        pts[li, 0, 0], pts[li, 0, 1] = x, z
+        for j in range(joints[li]):
+            th += q[idx[li, j]]
+            w += dq[idx[li, j]]
+            c, s = lengths[li, j] * math.cos(th), lengths[li, j] * math.sin(th)
+            x += c
+            z += s
+            vx -= s * w
+            vz += c * w
+            pts[li, j + 1, 0], pts[li, j + 1, 1] = x, z
+            vel[li, j + 1, 0], vel[li, j + 1, 1] = vx, vz
+    K = seg_leg.shape[0]
+    rates = np.empty((K, 4))
+    for k in range(K):
+        li, m = seg_leg[k], seg_m[k]
+        ends[k, 0], ends[k, 1], ends[k, 2], ends[k, 3] = (
+            pts[li, m, 0], pts[li, m, 1], pts[li, m + 1, 0], pts[li, m + 1, 1]
+        )
+        rates[k, 0], rates[k, 1], rates[k, 2], rates[k, 3] = (
+            vel[li, m, 0], vel[li, m, 1], vel[li, m + 1, 0], vel[li, m + 1, 1]
+        )
+    for i in range(Q.shape[0]):
+        Q[i] = 0.0
+    forces = np.empty((K, 4))
+    out = capsule_kernel(
+        ends, rates, radius, face, y, surface, dxi, kw, chi, linear, energy, sums, forces, keep
+    )
+    if out[0] != LOADED:
+        return out
+    for k in range(K):
+        if not keep[k]:
+            continue
+        fax, faz, fbx, fbz = forces[k, 0], forces[k, 1], forces[k, 2], forces[k, 3]
         li, m = seg_leg[k], seg_m[k]
         ax, az, bx, bz = ends[k, 0], ends[k, 1], ends[k, 2], ends[k, 3]
         moment = ax * faz - az * fax + bx * fbz - bz * fbx
         fx, fz = fax + fbx, faz + fbz
         for j in range(m + 1):
             Q[idx[li, j]] += moment - (pts[li, j, 0] * fz - pts[li, j, 1] * fx)
-    return LOADED, 0.0, total, diss, dmax, active, kept[jd], sd, elastic
+    return out

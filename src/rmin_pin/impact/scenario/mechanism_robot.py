@@ -268,6 +268,15 @@ class MechanismGeometry:
         self.names = tuple(names)
         self.ends = ends
         self.radius = np.array(radius)
+        # the end points a0 b0 a1 b1 ... as arrays (capsule_states)
+        refs = [p for ab in ends for p in ab]
+        self._end_joint = np.array([p.joint for p in refs], dtype=int)
+        self._end_offset = np.array([p.offset for p in refs])
+        self._end_w = np.array([p.mask for p in refs]) * mm.w  # w_v on the joints moving it
+        self._prismatic = [
+            (v, int(mm.v_joint[v]), mm.prismatic_axis[v], np.array([p.mask[v] for p in refs]))
+            for v in range(mm.n) if not mm.revolute[v]
+        ]  # fmt: skip
         self._pairs = self._collision_pairs(nodes, mm, parent_joint)
 
     @staticmethod
@@ -303,6 +312,34 @@ class MechanismGeometry:
             return [(mm.position(a), mm.position(b)) for a, b in self.ends]
         return [(mm.point_jacobian(a), mm.point_jacobian(b)) for a, b in self.ends]
 
+    def capsule_states(self, q, dq) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """End points ``ends`` (K, 4) ``ax az bx bz`` [m], their velocities ``rates``
+        (K, 4) [m/s] and their tree Jacobians ``J`` (K, 4, nq), in a few array operations:
+        a point ``X`` moves with ``w_v (X - O_v)^perp`` for a revolute joint ``v``
+        before it and with the world axis of a prismatic one (as
+        :meth:`rmin_pin.mechanism.model.MechanismModel.point_jacobian`)."""
+        mm = self.robot.mm
+        mm.kinematics(q)
+        oMi = mm.data.oMi
+        T = np.array([M.translation for M in oMi])
+        R = np.array([M.rotation for M in oMi])
+        je = self._end_joint
+        # as MechanismModel.position, point by point (the same rounding: the strips over
+        # an end shared by two capsules load the same one)
+        X = np.array([oMi[j].translation + oMi[j].rotation @ off
+                      for j, off in zip(je.tolist(), self._end_offset, strict=True)])  # fmt: skip
+        O = T[mm.v_joint]  # (nq, 3): origin of the joint of each velocity
+        J = np.empty((je.size, 2, self.nq))
+        J[:, 0] = -self._end_w * (X[:, 2, None] - O[None, :, 2])
+        J[:, 1] = self._end_w * (X[:, 0, None] - O[None, :, 0])
+        for v, joint, axis, mask in self._prismatic:
+            a = R[joint] @ axis
+            J[:, 0, v] = mask * a[0]
+            J[:, 1, v] = mask * a[2]
+        K = len(self.names)
+        rates = (J @ np.asarray(dq, dtype=float)).reshape(K, 4)
+        return X[:, [0, 2]].reshape(K, 4), rates, J.reshape(K, 4, self.nq)
+
     def approach_point(self, q) -> np.ndarray:
         """The output point, whose crossing of the contact pose ends a free run."""
         self.robot.mm.kinematics(q)
@@ -314,9 +351,8 @@ class MechanismGeometry:
 
     def joint_states(self, q, dq) -> tuple[list, list]:
         """End points of each capsule and their velocities [m, m/s]."""
-        pj = self._points(q, jac=True)
-        dq = np.asarray(dq)
-        return [[a, b] for (a, _), (b, _) in pj], [[Ja @ dq, Jb @ dq] for (_, Ja), (_, Jb) in pj]
+        ends, rates, _ = self.capsule_states(q, dq)
+        return [[e[:2], e[2:]] for e in ends], [[r[:2], r[2:]] for r in rates]
 
     def segments(self, q, S, dqg, face: Face | None = None, surface: float = -math.inf):
         """Capsules whose top along ``face.n`` is above ``surface`` (all without face),

@@ -5,8 +5,9 @@
 mechanism's robot (:class:`~rmin_pin.impact.scenario.mechanism_robot.MechanismRobot`):
 its constrained tree as the plant, its link capsules, its line in output space and its
 computed-torque controller. The contact physics (foam law, strips, IFMD, impactor) is
-the family's, evaluated on the capsules with their Jacobians
-(:class:`rmin_pin.impact.contact.model.ReferenceContact`).
+the family's, evaluated on the capsules by the family's compiled kernel
+(:class:`rmin_pin.impact.contact.model.CapsuleContact`; ``contact="reference"``: the
+strip law in Python with the capsules' Jacobians, :class:`ReferenceContact`).
 
 An **impact configuration** of a mechanism is data of its description
 (:class:`rmin_pin.mechanism.configurations.ContactConfiguration`, ``Mechanism.configurations``:
@@ -93,21 +94,23 @@ class MechanismImpactScenario(ImpactScenario):
     ``Mechanism.configurations`` or a :class:`ContactConfiguration`).
 
     ``held``: the passive joints of the encoder estimate (default the torsion springs'
-    joints at rest, :class:`MechanismRobot`). ``contact``: ``"reference"`` (the capsule
-    evaluation with Jacobians; the family's compiled one needs its legs).
+    joints at rest, :class:`MechanismRobot`). ``contact``: ``"fast"`` (the compiled
+    capsule kernel the family's legs use, on the mechanism's capsules,
+    :class:`rmin_pin.impact.contact.model.CapsuleContact`) or ``"reference"`` (the strip
+    law in Python with the capsules' Jacobians, the cross-check).
     """
 
     mechanism: Mechanism | None = None
     held: tuple[tuple[str, float], ...] | None = None
-    contact: str = "reference"
+    contact: str = "fast"
     config: str | ContactConfiguration = "Co"  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         if not isinstance(self.mechanism, Mechanism):
             raise TypeError(f"mechanism must be a Mechanism, got {self.mechanism!r}")
-        if self.contact != "reference":
+        if self.contact not in ("fast", "reference"):
             raise InputError(
-                "a mechanism's contact is evaluated on its capsules: contact='reference'"
+                f"a mechanism's contact is 'fast' or 'reference', got {self.contact!r}"
             )
         if self.orientation == "normal" and self.contact_configuration().arm is None:
             raise InputError(
