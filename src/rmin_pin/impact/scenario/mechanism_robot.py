@@ -322,17 +322,18 @@ class MechanismGeometry:
         mm.kinematics(q)
         oMi = mm.data.oMi
         T = np.array([M.translation for M in oMi])
-        R = np.array([M.rotation for M in oMi])
+        R = np.array([M.rotation for M in oMi]) if self._prismatic else None
         je = self._end_joint
         # as MechanismModel.position, point by point (the same rounding: the strips over
         # an end shared by two capsules load the same one)
         X = np.array([oMi[j].translation + oMi[j].rotation @ off
                       for j, off in zip(je.tolist(), self._end_offset, strict=True)])  # fmt: skip
-        O = T[mm.v_joint]  # (nq, 3): origin of the joint of each velocity
+        origin = T[mm.v_joint]  # (nq, 3): origin of the joint of each velocity
         J = np.empty((je.size, 2, self.nq))
-        J[:, 0] = -self._end_w * (X[:, 2, None] - O[None, :, 2])
-        J[:, 1] = self._end_w * (X[:, 0, None] - O[None, :, 0])
+        J[:, 0] = -self._end_w * (X[:, 2, None] - origin[None, :, 2])
+        J[:, 1] = self._end_w * (X[:, 0, None] - origin[None, :, 0])
         for v, joint, axis, mask in self._prismatic:
+            assert R is not None
             a = R[joint] @ axis
             J[:, 0, v] = mask * a[0]
             J[:, 1, v] = mask * a[2]
