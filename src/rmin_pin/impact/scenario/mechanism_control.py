@@ -37,6 +37,7 @@ from rmin_pin.control.computed_torque import (
 from rmin_pin.errors import ConvergenceError, InputError, NoEquilibriumError, WorkspaceError
 from rmin_pin.mechanism.dynamics import (
     MechanismCoordinates,
+    MechanismDynamics,
     independent_coordinates,
     mechanism_reduced_dynamics,
 )
@@ -184,7 +185,7 @@ class MechanismController(ComputedTorqueController):
         self._stopped = None
         self.na = robot.motor_index.size
         self._q_hat = reference.q0.copy()
-        self._dyn = None
+        self._dyn: MechanismDynamics | None = None
         self.reset()
         z = np.zeros(self.na)
         self._integral, self._tau, self._last_error = z, z.copy(), z.copy()
