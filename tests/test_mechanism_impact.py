@@ -170,3 +170,56 @@ def test_cli_impact_on_a_mechanism_writes_the_replay(tmp_path, capsys):
     saved = json.loads((out / "impact.json").read_text())
     assert printed["peak_force_N"] == saved["peak_force_N"] > 0
     assert saved["mechanism"]["name"] == "3rrr" and (out / "impact.npz").exists()
+
+
+@pytest.mark.parametrize(("name", "config"), [("3rrr", "distal_normal"), ("rmin_torsion", "Co")])
+def test_compiled_capsule_contact_equals_the_reference_contact(name, config):
+    """The compiled kernel on a mechanism's capsules (CapsuleContact: end points and rates
+    from the vectorised Jacobians, capsule_kernel, Q = J^T F) against the reference
+    (point Jacobians one by one, the strip-by-strip law of rmin_pin.impact.contact.foam,
+    Q = -sum J^T f g), at random tree states and faces."""
+    from rmin_pin.impact.contact.foam import Face
+    from rmin_pin.impact.contact.model import CapsuleContact, ReferenceContact
+
+    mm = load_mechanism(name)
+    robot = MechanismRobot(mm)
+    geo = robot.geometry
+    cfg = resolve_configuration(mm.mechanism.configuration(config))
+    q0 = np.array(inverse_gsm(mm, cfg.pose).q)
+    ifmd = ifmd_setting("head")
+    rng = np.random.default_rng(3)
+    n_loaded = 0
+    for _ in range(8):
+        q = q0 + rng.normal(0.0, 0.02, q0.size)
+        dq = rng.normal(0.0, 1.0, q0.size)
+        x = robot.point(cfg.point, q)
+        face = Face.through(x, cfg.theta_c + math.pi + rng.uniform(-0.3, 0.3), 0.05, 48)
+        face = face.moved_to(float(face.n @ x) - 2e-3)
+        fast, ref = CapsuleContact(geo, face, ifmd), ReferenceContact(geo, face, ifmd)
+        for xi in (0.0, 1e-3, 5e-3, -0.02):
+            a = fast(q, dq, xi, 0.1, details=True, energy=True)
+            b = ref(q, dq, xi, 0.1, details=True, energy=True)
+            assert a.active == b.active
+            assert a.gap == pytest.approx(b.gap, rel=1e-12, abs=1e-15)
+            assert a.force == pytest.approx(b.force, rel=1e-12, abs=1e-12)
+            assert a.elastic_energy == pytest.approx(b.elastic_energy, rel=1e-12, abs=1e-15)
+            assert a.dissipation_power == pytest.approx(b.dissipation_power, rel=1e-10,
+                                                        abs=1e-12)  # fmt: skip
+            assert np.allclose(a.generalized_force, b.generalized_force, rtol=1e-11,
+                               atol=1e-11)  # fmt: skip
+            if a.active:
+                n_loaded += 1
+                assert a.max_depth == pytest.approx(b.max_depth, rel=1e-12)
+                assert a.link == b.link
+                assert np.allclose(a.center, b.center, rtol=0, atol=1e-12)
+    assert n_loaded >= 6
+
+
+def test_fast_and_reference_contact_give_the_same_peak():
+    """A mechanism impact with the compiled contact and with the reference contact."""
+    mech = load_mechanism("rmin_torsion").mechanism
+    a = simulate_mechanism_impact(MechanismImpactScenario(mechanism=mech, config="Cp"))
+    b = simulate_mechanism_impact(
+        MechanismImpactScenario(mechanism=mech, config="Cp", contact="reference")
+    )
+    assert a.peak_force == pytest.approx(b.peak_force, rel=1e-8)
