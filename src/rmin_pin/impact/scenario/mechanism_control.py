@@ -195,7 +195,10 @@ class MechanismController(ComputedTorqueController):
         """Tree ``(q^, q^')``: the held joints at their values (rates 0), the loops closed."""
         rob, c = self.mech, self.mech.coords
         qg = np.concatenate([qa, [v for _, v in rob.held]])
-        q = close_dependent(rob.mm, c, qg, self._q_hat)
+        # Newton from the last estimate moved on by one period at its rate (the ticks
+        # come every period): one or two steps instead of three or four
+        guess = self._q_hat if self._dyn is None else self._q_hat + self._dt * self._dyn.q_dot
+        q = close_dependent(rob.mm, c, qg, guess)
         self._q_hat = q
         dqg = np.concatenate([dqa, np.zeros(len(rob.held))])
         dyn = mechanism_reduced_dynamics(rob.mm, c, q, dqg)

@@ -322,18 +322,14 @@ class MechanismGeometry:
         mm.kinematics(q)
         oMi = mm.data.oMi
         T = np.array([M.translation for M in oMi])
-        R = np.array([M.rotation for M in oMi]) if self._prismatic else None
+        R = np.array([M.rotation for M in oMi])
         je = self._end_joint
-        # as MechanismModel.position, point by point (the same rounding: the strips over
-        # an end shared by two capsules load the same one)
-        X = np.array([oMi[j].translation + oMi[j].rotation @ off
-                      for j, off in zip(je.tolist(), self._end_offset, strict=True)])  # fmt: skip
+        X = T[je] + np.einsum("eij,ej->ei", R[je], self._end_offset)
         origin = T[mm.v_joint]  # (nq, 3): origin of the joint of each velocity
         J = np.empty((je.size, 2, self.nq))
         J[:, 0] = -self._end_w * (X[:, 2, None] - origin[None, :, 2])
         J[:, 1] = self._end_w * (X[:, 0, None] - origin[None, :, 0])
         for v, joint, axis, mask in self._prismatic:
-            assert R is not None
             a = R[joint] @ axis
             J[:, 0, v] = mask * a[0]
             J[:, 1, v] = mask * a[2]
@@ -389,11 +385,19 @@ class MechanismGeometry:
 
     def collisions(self, q) -> list[LinkCollision]:
         """Pairs of capsules (sharing no joint) that overlap at ``q``."""
-        pts = self._points(q)
+        ends = self.capsule_states(q, np.zeros(self.nq))[0]
+        box = np.column_stack([np.minimum(ends[:, :2], ends[:, 2:]),
+                               np.maximum(ends[:, :2], ends[:, 2:])]).tolist()  # fmt: skip
+        seg = [((e[0], e[1]), (e[2], e[3])) for e in ends.tolist()]
+        r = self.radius.tolist()
         out = []
         for k, j in self._pairs:
-            d = segment_distance(*pts[k], *pts[j])
-            reach = float(self.radius[k] + self.radius[j])
+            reach = r[k] + r[j]
+            bk, bj = box[k], box[j]  # x_lo z_lo x_hi z_hi
+            if (bk[0] - reach > bj[2] or bj[0] - reach > bk[2]
+                    or bk[1] - reach > bj[3] or bj[1] - reach > bk[3]):  # fmt: skip
+                continue  # bounding boxes apart: the segments are farther than reach
+            d = segment_distance(*seg[k], *seg[j])
             if d < reach:
                 out.append(LinkCollision((self.names[k], self.names[j]), d, d - reach))
         return out
