@@ -14,7 +14,8 @@ over interleaved rounds of:
 - ``before``: the mechanism pipeline of another checkout (``--base DIR``, e.g. a worktree
   of the commit before this work), in a worker subprocess with ``PYTHONPATH=DIR/src``,
   driven case by case so that its runs interleave with this process's: the ratio
-  ``before / mechanism``.
+  ``before / mechanism``; and the family pipeline of that checkout (``family_before``):
+  the ratio ``family now / before`` (the shared contact kernel must not slow it).
 
 Each peak is printed beside its timing (the before/after peaks must agree).
 Run: ``python benchmarks/bench_mechanism_impact.py [--rounds 3] [--base DIR] [--ablation]``
@@ -85,11 +86,13 @@ class Runner:
 
 
 def worker() -> None:
-    """Read case names on stdin, print ``{"s": seconds, "peak": N}`` for each."""
+    """Read ``mechanism CASE`` / ``family CASE`` lines on stdin, print
+    ``{"s": seconds, "peak": N}`` for each."""
     runner = Runner()
     print("ready", flush=True)
     for line in sys.stdin:
-        s, peak = runner.mechanism(line.strip())
+        method, case = line.split()
+        s, peak = runner.family(case) if method == "family" else runner.mechanism(case)
         print(json.dumps({"s": s, "peak": peak}), flush=True)
 
 
@@ -106,9 +109,9 @@ class Base:
         if self.proc.stdout.readline().strip() != "ready":
             raise RuntimeError(f"the worker on {root} did not start")
 
-    def run(self, case: str) -> tuple[float, float]:
+    def run(self, case: str, method: str = "mechanism") -> tuple[float, float]:
         assert self.proc.stdin is not None and self.proc.stdout is not None
-        self.proc.stdin.write(case + "\n")
+        self.proc.stdin.write(f"{method} {case}\n")
         self.proc.stdin.flush()
         out = json.loads(self.proc.stdout.readline())
         return out["s"], out["peak"]
@@ -137,12 +140,13 @@ def main() -> None:
         methods["reference"] = lambda c: runner.mechanism(c, "reference")
     if base is not None:
         methods["before"] = base.run
+        methods["family_before"] = lambda c: base.run(c, "family")
     times: dict[tuple[str, str], list[float]] = {}
     peaks: dict[tuple[str, str], float] = {}
     for r in range(args.rounds + 1):  # round 0: warm-up (numba, caches)
         for case in cases:
             for m, fun in methods.items():
-                if m == "family" and CASES[case][3] is None:
+                if m.startswith("family") and CASES[case][3] is None:
                     continue
                 s, peak = fun(case)
                 peaks[(case, m)] = peak
@@ -154,7 +158,8 @@ def main() -> None:
     cols = list(methods)
     print(f"medians of {args.rounds} interleaved rounds [s] (peak force [N])")
     head = f"{'scenario':<20}" + "".join(f"{c:>22}" for c in cols)
-    head += f"{'mech/family':>13}" + (f"{'before/now':>12}" if base else "")
+    head += f"{'mech/family':>13}"
+    head += f"{'before/now':>12}{'family now/before':>19}" if base else ""
     print(head)
     for case in cases:
         row = f"{case:<20}"
@@ -165,10 +170,15 @@ def main() -> None:
         row += f"{med[(case, 'mechanism')] / fam:>13.2f}" if fam else f"{'-':>13}"
         if base is not None:
             row += f"{med[(case, 'before')] / med[(case, 'mechanism')]:>12.2f}"
+            fb = med.get((case, "family_before"))
+            row += f"{fam / fb:>19.3f}" if fam and fb else f"{'-':>19}"
         print(row)
     if base is not None:
         gap = max(abs(peaks[(c, "mechanism")] / peaks[(c, "before")] - 1) for c in cases)
-        print(f"largest relative peak difference now vs before: {gap:.2e}")
+        print(f"largest relative peak difference, mechanism now vs before: {gap:.2e}")
+        fam_gap = max((abs(peaks[(c, "family")] / peaks[(c, "family_before")] - 1)
+                       for c in cases if (c, "family") in peaks), default=0.0)  # fmt: skip
+        print(f"largest relative peak difference, family now vs before: {fam_gap:.2e}")
 
 
 if __name__ == "__main__":

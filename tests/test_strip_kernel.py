@@ -144,3 +144,56 @@ def test_import_rmin_pin_does_not_import_numba():
     code = "import sys, rmin_pin, rmin_pin.impact.scenario.run; print('numba' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("name", ["rmin", "fivebar"])
+def test_family_legs_are_one_case_of_the_generic_capsule_contact(name):
+    """The family's legs given as generic capsules (end points, rates and tree Jacobians
+    from LinkGeometry's closed form, Eq. 1) through CapsuleContact (capsule_kernel,
+    Q = J^T F) = FoamContact (contact_kernel: the legs in closed form, the same
+    capsule_kernel, Q_ik = sum (X - O_ik) x F)."""
+    import rmin_pin
+    from rmin_pin.dynamics.reduced import reduced_model, sample_working_mode_states
+    from rmin_pin.impact.contact.capsules import LinkGeometry
+    from rmin_pin.impact.contact.model import CapsuleContact, FoamContact
+
+    robot = rmin_pin.load(name)
+    geo = LinkGeometry(robot)
+
+    class Capsules:  # the generic form of the family's legs
+        names, radius = geo.names, geo.radius
+
+        @staticmethod
+        def capsule_states(q, dq):
+            pts, vel = geo.joint_states(q, dq)
+            eye = np.eye(geo.nq)
+            ends, rates, jac = [], [], []
+            for li, m in geo.segment_legs:
+                ends.append([*pts[li][m], *pts[li][m + 1]])
+                rates.append([*vel[li][m], *vel[li][m + 1]])
+                jac.append(np.vstack([geo.point_jacobian(pts, li, m, eye),
+                                      geo.point_jacobian(pts, li, m + 1, eye)]))  # fmt: skip
+            return np.array(ends), np.array(rates), np.array(jac)
+
+    ifmd = ifmd_setting("head")
+    rng = np.random.default_rng(7)
+    loaded = 0
+    for qg, dqg in sample_working_mode_states(robot, 6, seed=8):
+        rd = reduced_model(robot).reduced_dynamics(qg, dqg)
+        x = robot.point("P", rd.q)
+        face = Face.through(x, -math.pi / 4 + rng.uniform(-0.3, 0.3), 0.05, 48)
+        face = face.moved_to(float(face.n @ x) - 2e-3)
+        fam, gen = FoamContact(geo, face, ifmd), CapsuleContact(Capsules(), face, ifmd)
+        for xi in (0.0, 1e-3, 5e-3, -0.02):
+            a = fam(rd.q, rd.dq, xi, 0.1, details=True, energy=True)
+            b = gen(rd.q, rd.dq, xi, 0.1, details=True, energy=True)
+            assert (a.active, a.link) == (b.active, b.link)
+            assert a.gap == pytest.approx(b.gap, rel=1e-13, abs=1e-16)
+            assert a.force == pytest.approx(b.force, rel=1e-13, abs=1e-13)
+            assert a.elastic_energy == pytest.approx(b.elastic_energy, rel=1e-13, abs=1e-16)
+            # a strip over P (shared by both legs) loads either leg: compare S^T Q (Eq. 19)
+            np.testing.assert_allclose(rd.S.T @ a.generalized_force,
+                                       rd.S.T @ b.generalized_force, rtol=1e-11,
+                                       atol=1e-11)  # fmt: skip
+            loaded += a.active > 0
+    assert loaded >= 6

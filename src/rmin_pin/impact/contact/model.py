@@ -269,7 +269,7 @@ class CapsuleContact:
         self.face = face
         self.ifmd = ifmd
         self._grid = StripGrid(face, ifmd)
-        self._reference = ReferenceContact(geometry, face, ifmd)
+        self._reference: ReferenceContact | None = None  # built at its first use
         half = 0.5 * face.strip_width
         self._face = np.array([float(face.n[0]), float(face.n[1]), float(face.t[0]),
                                float(face.t[1]), float(face.y[0]) - half,
@@ -284,7 +284,7 @@ class CapsuleContact:
         """Contact at the tree state ``(q, q')`` and impactor ``(xi, xi')``."""
         grid = self._grid
         if grid.options:
-            return self._reference(q, dq, xi, dxi, details, energy)
+            return self._fallback(q, dq, xi, dxi, details, energy)
         from rmin_pin.impact.contact import strip_kernel as kernel
 
         ends, rates, J = self.geometry.capsule_states(q, dq)
@@ -294,10 +294,16 @@ class CapsuleContact:
             grid.kw, grid.chi, grid.linear, energy, S, F, keep,
         )  # fmt: skip
         if out[0] == kernel.FLAT:
-            return self._reference(q, dq, xi, dxi, details, energy)
+            return self._fallback(q, dq, xi, dxi, details, energy)
         nq = J.shape[2]
         Q = F.reshape(-1) @ J.reshape(-1, nq) if out[0] == kernel.LOADED else np.zeros(nq)
         return _kernel_state(out, Q, S, ends, keep, grid, self.geometry.names, details)
+
+    def _fallback(self, q, dq, xi, dxi, details, energy) -> ContactState:
+        """A law of issue 18 or a capsule along ``n``: :class:`ReferenceContact`."""
+        if self._reference is None:
+            self._reference = ReferenceContact(self.geometry, self.face, self.ifmd)
+        return self._reference(q, dq, xi, dxi, details, energy)
 
 
 def _kernel_state(out, Q, S, E, keep, grid: StripGrid, names, details: bool) -> ContactState:
