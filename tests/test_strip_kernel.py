@@ -161,7 +161,7 @@ def test_family_legs_are_one_case_of_the_generic_capsule_contact(name):
     geo = LinkGeometry(robot)
 
     class Capsules:  # the generic form of the family's legs
-        names, radius = geo.names, geo.radius
+        names, radius, nq = geo.names, geo.radius, geo.nq
 
         @staticmethod
         def capsule_states(q, dq):
@@ -173,7 +173,8 @@ def test_family_legs_are_one_case_of_the_generic_capsule_contact(name):
                 rates.append([*vel[li][m], *vel[li][m + 1]])
                 jac.append(np.vstack([geo.point_jacobian(pts, li, m, eye),
                                       geo.point_jacobian(pts, li, m + 1, eye)]))  # fmt: skip
-            return np.array(ends), np.array(rates), np.array(jac)
+            J = np.array(jac).reshape(-1, geo.nq)
+            return np.array(ends), np.array(rates), lambda F: F.reshape(-1) @ J
 
     ifmd = ifmd_setting("head")
     rng = np.random.default_rng(7)

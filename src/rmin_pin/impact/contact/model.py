@@ -251,7 +251,8 @@ class CapsuleContact:
     """The compiled contact of capsules given with their tree Jacobians (any mechanism).
 
     The geometry (:class:`rmin_pin.impact.scenario.mechanism_robot.MechanismGeometry`)
-    gives the capsules' end points, rates and Jacobians (``capsule_states``); the kernel
+    gives the capsules' end points, their rates and the map of end-point forces to the
+    tree force, ``J^T`` (``capsule_states``); the kernel
     of the family's legs (:func:`rmin_pin.impact.contact.strip_kernel.capsule_kernel`:
     broad phase, strips, end-point forces) evaluates them, and the end-point forces
     become the tree generalised force ``Q = sum J(X)^T F(X)``. A law of issue 18 or a
@@ -287,7 +288,7 @@ class CapsuleContact:
             return self._fallback(q, dq, xi, dxi, details, energy)
         from rmin_pin.impact.contact import strip_kernel as kernel
 
-        ends, rates, J = self.geometry.capsule_states(q, dq)
+        ends, rates, tree_force = self.geometry.capsule_states(q, dq)
         S, F, keep = self._buffers
         out = kernel.capsule_kernel(
             ends, rates, self._radius, self._face, grid.y, self.face.surface + xi, dxi,
@@ -295,8 +296,7 @@ class CapsuleContact:
         )  # fmt: skip
         if out[0] == kernel.FLAT:
             return self._fallback(q, dq, xi, dxi, details, energy)
-        nq = J.shape[2]
-        Q = F.reshape(-1) @ J.reshape(-1, nq) if out[0] == kernel.LOADED else np.zeros(nq)
+        Q = tree_force(F) if out[0] == kernel.LOADED else np.zeros(self.geometry.nq)
         return _kernel_state(out, Q, S, ends, keep, grid, self.geometry.names, details)
 
     def _fallback(self, q, dq, xi, dxi, details, energy) -> ContactState:

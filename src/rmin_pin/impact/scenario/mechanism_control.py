@@ -186,6 +186,7 @@ class MechanismController(ComputedTorqueController):
         self.na = robot.motor_index.size
         self._q_hat = reference.q0.copy()
         self._dyn: MechanismDynamics | None = None
+        self._v_before: np.ndarray | None = None  # q^' of the tick before the last
         self.reset()
         z = np.zeros(self.na)
         self._integral, self._tau, self._last_error = z, z.copy(), z.copy()
@@ -195,9 +196,15 @@ class MechanismController(ComputedTorqueController):
         """Tree ``(q^, q^')``: the held joints at their values (rates 0), the loops closed."""
         rob, c = self.mech, self.mech.coords
         qg = np.concatenate([qa, [v for _, v in rob.held]])
-        # Newton from the last estimate moved on by one period at its rate (the ticks
-        # come every period): one or two steps instead of three or four
-        guess = self._q_hat if self._dyn is None else self._q_hat + self._dt * self._dyn.q_dot
+        # Newton from the last estimate moved on by one period (the ticks come every
+        # period) at its rate and the change of rate since the tick before (error
+        # O(dt^3)): one Newton step instead of three
+        guess = self._q_hat
+        if self._dyn is not None:
+            v = self._dyn.q_dot
+            dv = 0.0 if self._v_before is None else v - self._v_before
+            guess = guess + self._dt * (v + 0.5 * dv)
+            self._v_before = v
         q = close_dependent(rob.mm, c, qg, guess)
         self._q_hat = q
         dqg = np.concatenate([dqa, np.zeros(len(rob.held))])

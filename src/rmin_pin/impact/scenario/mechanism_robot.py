@@ -312,30 +312,42 @@ class MechanismGeometry:
             return [(mm.position(a), mm.position(b)) for a, b in self.ends]
         return [(mm.point_jacobian(a), mm.point_jacobian(b)) for a, b in self.ends]
 
-    def capsule_states(self, q, dq) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def capsule_states(self, q, dq):
         """End points ``ends`` (K, 4) ``ax az bx bz`` [m], their velocities ``rates``
-        (K, 4) [m/s] and their tree Jacobians ``J`` (K, 4, nq), in a few array operations:
-        a point ``X`` moves with ``w_v (X - O_v)^perp`` for a revolute joint ``v``
-        before it and with the world axis of a prismatic one (as
-        :meth:`rmin_pin.mechanism.model.MechanismModel.point_jacobian`)."""
+        (K, 4) [m/s] and ``tree_force``, the map ``F (K, 4) -> Q = sum J(X)^T F(X)`` of
+        forces at the end points to the tree generalised force, in a few array
+        operations: a point ``X`` moves with ``w_v (X - O_v)^perp`` for a revolute joint
+        ``v`` before it and along the world axis of a prismatic one (the Jacobian of
+        :meth:`rmin_pin.mechanism.model.MechanismModel.point_jacobian`, never built):
+        ``X' = sum_v w_v q_v' (X - O_v)^perp`` and ``Q_v = w_v sum (X - O_v) x F``."""
         mm = self.robot.mm
         mm.kinematics(q)
         oMi = mm.data.oMi
         T = np.array([M.translation for M in oMi])
         R = np.array([M.rotation for M in oMi])
         je = self._end_joint
-        X = T[je] + np.einsum("eij,ej->ei", R[je], self._end_offset)
-        origin = T[mm.v_joint]  # (nq, 3): origin of the joint of each velocity
-        J = np.empty((je.size, 2, self.nq))
-        J[:, 0] = -self._end_w * (X[:, 2, None] - origin[None, :, 2])
-        J[:, 1] = self._end_w * (X[:, 0, None] - origin[None, :, 0])
-        for v, joint, axis, mask in self._prismatic:
-            a = R[joint] @ axis
-            J[:, 0, v] = mask * a[0]
-            J[:, 1, v] = mask * a[2]
+        X = (T[je] + np.einsum("eij,ej->ei", R[je], self._end_offset))[:, [0, 2]]
+        origin = T[mm.v_joint][:, [0, 2]]  # (nq, 2): origin of the joint of each velocity
+        wm = self._end_w  # (E, nq)
+        dq = np.asarray(dq, dtype=float)
+        c = wm * dq
+        rate = c.sum(axis=1)[:, None] * X - c @ origin  # sum_v w_v q_v' (X - O_v)
+        vel = np.column_stack([-rate[:, 1], rate[:, 0]])
+        axes = [(v, mask, (R[joint] @ axis)[[0, 2]]) for v, joint, axis, mask in self._prismatic]
+        for v, mask, a in axes:
+            vel += (mask * dq[v])[:, None] * a
+
+        def tree_force(F: np.ndarray) -> np.ndarray:
+            Fe = F.reshape(-1, 2)
+            moment = X[:, 0] * Fe[:, 1] - X[:, 1] * Fe[:, 0]
+            fx, fz = wm.T @ Fe[:, 0], wm.T @ Fe[:, 1]
+            Q = wm.T @ moment - (origin[:, 0] * fz - origin[:, 1] * fx)
+            for v, mask, a in axes:
+                Q[v] = mask @ (Fe @ a)
+            return Q
+
         K = len(self.names)
-        rates = (J @ np.asarray(dq, dtype=float)).reshape(K, 4)
-        return X[:, [0, 2]].reshape(K, 4), rates, J.reshape(K, 4, self.nq)
+        return X.reshape(K, 4), vel.reshape(K, 4), tree_force
 
     def approach_point(self, q) -> np.ndarray:
         """The output point, whose crossing of the contact pose ends a free run."""
