@@ -323,8 +323,8 @@ class MechanismGeometry:
         mm = self.robot.mm
         mm.kinematics(q)
         oMi = mm.data.oMi
-        T = np.array([M.translation for M in oMi])
-        R = np.array([M.rotation for M in oMi])
+        H = np.array([M.homogeneous for M in oMi])  # one access per joint placement
+        T, R = H[:, :3, 3], H[:, :3, :3]
         je = self._end_joint
         X = (T[je] + np.einsum("eij,ej->ei", R[je], self._end_offset))[:, [0, 2]]
         origin = T[mm.v_joint][:, [0, 2]]  # (nq, 2): origin of the joint of each velocity
