@@ -177,8 +177,7 @@ class MechanismTree(ConstrainedTree):
         self.nq = robot.nq
         self._constraints(robot.constraint_models(), _MU, _MAX_ITER)
         self.motor_index = robot.motor_index
-        self._spring = None
-        self._rho = -1
+        self._linear, self._torsion = (), ()  # its springs: robot.spring_force
         self.stop = None
 
     def joint_force(self, q, tau, tree_force=None, v=None) -> np.ndarray:
