@@ -139,14 +139,7 @@ def mechanism_reduced_dynamics(
         ``q`` does not satisfy the closures (residual above 1e-9 m).
     """
     mm.kinematics(q)
-    phi, J = np.zeros(mm.m), np.zeros((mm.m, mm.n))
-    jacobians = []  # (Ja, Jb) of each closure (as MechanismModel.closure), for the drift
-    for k, (a, b) in enumerate(mm.closure_points):
-        pa, Ja = mm.point_jacobian(a)
-        pb, Jb = mm.point_jacobian(b)
-        phi[2 * k : 2 * k + 2] = pa - pb
-        J[2 * k : 2 * k + 2] = Ja - Jb
-        jacobians.append((Ja, Jb))
+    phi, J, _ = mm.closure(q)
     if np.max(np.abs(phi)) > 1e-9:
         raise ClosureError(
             f"{mm.mechanism.name}: q does not close (residual {np.max(np.abs(phi)):.3g} m)"
@@ -158,7 +151,9 @@ def mechanism_reduced_dynamics(
     S[c_idx] = -Jc_inv @ J[:, g]
     v = S @ qg_dot
     drift = np.zeros(mm.m)
-    for k, ((a, b), (Ja, Jb)) in enumerate(zip(mm.closure_points, jacobians, strict=True)):
+    for k, (a, b) in enumerate(mm.closure_points):
+        _, Ja = mm.point_jacobian(a)
+        _, Jb = mm.point_jacobian(b)
         drift[2 * k : 2 * k + 2] = _drift(mm, a, Ja, v) - _drift(mm, b, Jb, v)
     s = np.zeros(mm.n)
     s[c_idx] = -Jc_inv @ drift
