@@ -15,7 +15,7 @@ springs' energy).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -92,6 +92,14 @@ class MechanismDynamics:
     q_dot: np.ndarray
     coordinates: MechanismCoordinates
     q_ddot_bias: np.ndarray  #: ``s``: ``q'' = S qg'' + s``
+    #: ``c`` at the same ``q`` at rest (``qg' = 0``): ``S^T grad U``, gravity and springs
+    c_static: np.ndarray | None = None
+
+    def at_rest(self) -> MechanismDynamics:
+        """The model at the same ``q`` with ``qg' = 0`` (``c`` = :attr:`c_static`)."""
+        assert self.c_static is not None
+        return replace(self, c=self.c_static, q_dot=0.0 * self.q_dot,
+                       q_ddot_bias=0.0 * self.q_ddot_bias)  # fmt: skip
 
     def decoupling(self, na: int) -> tuple[np.ndarray, np.ndarray]:
         """``(Lambda, b)`` of Eq. (21), ``tau = Lambda qa'' + b`` for the ``na`` motors:
@@ -165,4 +173,4 @@ def mechanism_reduced_dynamics(
     springs = grad_total - grad_gravity
     M = S.T @ Mt @ S
     c = S.T @ (Mt @ s + h + springs)
-    return MechanismDynamics(0.5 * (M + M.T), c, S, v, coords, s)
+    return MechanismDynamics(0.5 * (M + M.T), c, S, v, coords, s, S.T @ grad_total)

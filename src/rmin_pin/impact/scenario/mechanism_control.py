@@ -222,6 +222,14 @@ class MechanismController(ComputedTorqueController):
             dyn = mechanism_reduced_dynamics(self.mech.mm, c, q, v[c.generalized])
         return dyn.decoupling(self.na)
 
+    def gravity_compensation(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``b`` of Eq. (21) at ``q`` at rest: the motor torques holding the estimate (from
+        the estimate's reduced model when ``q`` is the last estimate)."""
+        dyn = self._dyn
+        if dyn is not None and q is self._q_hat:
+            return dyn.at_rest().decoupling(self.na)[1]
+        return self.decoupling(q, 0 * v)[1]
+
     def settle(self, plant, q0: np.ndarray) -> bool:
         """The integral at its steady value for the plant at rest at ``q0`` (as
         :func:`rmin_pin.impact.scenario.approach.settle_controller`: the rest need not be
@@ -244,14 +252,14 @@ class MechanismController(ComputedTorqueController):
         if self.mode == "tracking":
             command = lam @ (ddr + g.kp * e + g.kd * de + g.ki * self._integral) + b
         else:
-            command = self.decoupling(q, 0 * v)[1]
+            command = self.gravity_compensation(q, v)
         tau = saturate(command, self.torque_limit)
         tick = ControllerTick(t, r, dr, e, de, self._integral, command, tau, self.mode)
         if self.mode == "tracking" and self.impact_detector is not None:
             if self.impact_detector(tick):
                 self.detection_time = self.impact_time = float(t)
                 self.mode = "gravity_compensation"
-                command = self.decoupling(q, 0 * v)[1]
+                command = self.gravity_compensation(q, v)
                 tau = saturate(command, self.torque_limit)
                 tick = ControllerTick(t, r, dr, e, de, self._integral, command, tau,
                                       self.mode)  # fmt: skip
