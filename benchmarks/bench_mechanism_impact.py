@@ -128,6 +128,9 @@ def main() -> None:
     ap.add_argument("--base", type=Path, default=None, help="checkout of the 'before' code")
     ap.add_argument("--ablation", action="store_true", help="also contact='reference'")
     ap.add_argument("--cases", default=",".join(CASES), help="comma-separated case names")
+    ap.add_argument("--methods", default=None,
+                    help="comma-separated subset of the columns (default: all), e.g. "
+                         "family,family_before for the family's speed alone")  # fmt: skip
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
@@ -141,6 +144,9 @@ def main() -> None:
     if base is not None:
         methods["before"] = base.run
         methods["family_before"] = lambda c: base.run(c, "family")
+    if args.methods is not None:
+        keep = args.methods.split(",")
+        methods = {m: f for m, f in methods.items() if m in keep}
     times: dict[tuple[str, str], list[float]] = {}
     peaks: dict[tuple[str, str], float] = {}
     for r in range(args.rounds + 1):  # round 0: warm-up (numba, caches)
@@ -158,28 +164,30 @@ def main() -> None:
     cols = list(methods)
     print(f"medians of {args.rounds} interleaved rounds [s] (peak force [N])")
     head = f"{'scenario':<20}" + "".join(f"{c:>22}" for c in cols)
-    head += f"{'mech/family':>13}"
-    head += f"{'before/now':>12}{'family now/before':>19}" if base else ""
+    head += f"{'mech/family':>13}{'before/now':>12}{'family now/before':>19}"
     print(head)
+
+    def ratio(a, b, width: int) -> str:
+        x, y = med.get(a), med.get(b)
+        return f"{x / y:>{width}.3f}" if x and y else f"{'-':>{width}}"
+
     for case in cases:
         row = f"{case:<20}"
         for c in cols:
             k = (case, c)
             row += f"{med[k]:>9.3f} ({peaks[k]:>9.4f})" if k in med else f"{'-':>22}"
-        fam = med.get((case, "family"))
-        row += f"{med[(case, 'mechanism')] / fam:>13.2f}" if fam else f"{'-':>13}"
-        if base is not None:
-            row += f"{med[(case, 'before')] / med[(case, 'mechanism')]:>12.2f}"
-            fb = med.get((case, "family_before"))
-            row += f"{fam / fb:>19.3f}" if fam and fb else f"{'-':>19}"
+        row += ratio((case, "mechanism"), (case, "family"), 13)
+        row += ratio((case, "before"), (case, "mechanism"), 12)
+        row += ratio((case, "family"), (case, "family_before"), 19)
         print(row)
-    if base is not None:
-        gap = max(abs(peaks[(c, "mechanism")] / peaks[(c, "before")] - 1) for c in cases)
-        print(f"largest relative peak difference, mechanism now vs before: {gap:.2e}")
-        fam_gap = max((abs(peaks[(c, "family")] / peaks[(c, "family_before")] - 1)
-                       for c in cases if (c, "family") in peaks), default=0.0)  # fmt: skip
-        print(f"largest relative peak difference, family now vs before: {fam_gap:.2e}")
 
+    def gap(a: str, b: str) -> float:
+        return max((abs(peaks[(c, a)] / peaks[(c, b)] - 1) for c in cases
+                    if (c, a) in peaks and (c, b) in peaks), default=float("nan"))  # fmt: skip
+
+    print(f"largest relative peak difference, mechanism now vs before: "
+          f"{gap('mechanism', 'before'):.2e}; family now vs before: "
+          f"{gap('family', 'family_before'):.2e}")  # fmt: skip
 
 if __name__ == "__main__":
     main()

@@ -269,13 +269,13 @@ class MechanismGeometry:
         self.radius = np.array(radius)
         # the end points a0 b0 a1 b1 ... as arrays (capsule_states)
         refs = [p for ab in ends for p in ab]
-        self._end_joint = np.array([p.joint for p in refs], dtype=int)
+        self._end_joint = np.array([p.joint for p in refs], dtype=np.int64)
         self._end_offset = np.array([p.offset for p in refs])
         self._end_w = np.array([p.mask for p in refs]) * mm.w  # w_v on the joints moving it
-        self._prismatic = [
-            (v, int(mm.v_joint[v]), mm.prismatic_axis[v], np.array([p.mask[v] for p in refs]))
-            for v in range(mm.n) if not mm.revolute[v]
-        ]  # fmt: skip
+        self._moves = np.array([p.mask for p in refs], dtype=float)
+        self._v_joint = np.asarray(mm.v_joint, dtype=np.int64)
+        self._is_prismatic = ~np.asarray(mm.revolute, dtype=bool)
+        self._axis = np.asarray(mm.prismatic_axis, dtype=float)
         self._pairs = self._collision_pairs(nodes, mm, parent_joint)
 
     @staticmethod
@@ -314,35 +314,25 @@ class MechanismGeometry:
     def capsule_states(self, q, dq):
         """End points ``ends`` (K, 4) ``ax az bx bz`` [m], their velocities ``rates``
         (K, 4) [m/s] and ``tree_force``, the map ``F (K, 4) -> Q = sum J(X)^T F(X)`` of
-        forces at the end points to the tree generalised force, in a few array
-        operations: a point ``X`` moves with ``w_v (X - O_v)^perp`` for a revolute joint
-        ``v`` before it and along the world axis of a prismatic one (the Jacobian of
-        :meth:`rmin_pin.mechanism.model.MechanismModel.point_jacobian`, never built):
-        ``X' = sum_v w_v q_v' (X - O_v)^perp`` and ``Q_v = w_v sum (X - O_v) x F``."""
+        forces at the end points to the tree generalised force, in one compiled pass
+        (:mod:`rmin_pin.impact.contact.capsule_motion`: the Jacobian of
+        :meth:`rmin_pin.mechanism.model.MechanismModel.point_jacobian`, never built)."""
+        from rmin_pin.impact.contact.capsule_motion import end_motion, end_tree_force
+
         mm = self.robot.mm
         mm.kinematics(q)
-        oMi = mm.data.oMi
-        H = np.array([M.homogeneous for M in oMi])  # one access per joint placement
-        T, R = H[:, :3, 3], H[:, :3, :3]
-        je = self._end_joint
-        X = (T[je] + np.einsum("eij,ej->ei", R[je], self._end_offset))[:, [0, 2]]
-        origin = T[mm.v_joint][:, [0, 2]]  # (nq, 2): origin of the joint of each velocity
-        wm = self._end_w  # (E, nq)
-        dq = np.asarray(dq, dtype=float)
-        c = wm * dq
-        rate = c.sum(axis=1)[:, None] * X - c @ origin  # sum_v w_v q_v' (X - O_v)
-        vel = np.column_stack([-rate[:, 1], rate[:, 0]])
-        axes = [(v, mask, (R[joint] @ axis)[[0, 2]]) for v, joint, axis, mask in self._prismatic]
-        for v, mask, a in axes:
-            vel += (mask * dq[v])[:, None] * a
+        H = np.array([M.homogeneous for M in mm.data.oMi])  # one access per joint placement
+        E, nq = self._end_joint.size, self.nq
+        X, vel = np.empty((E, 2)), np.empty((E, 2))
+        origin, world_axis = np.empty((nq, 2)), np.empty((nq, 2))
+        end_motion(H, self._end_joint, self._end_offset, self._v_joint, self._end_w,
+                   self._moves, self._is_prismatic, self._axis, np.asarray(dq, dtype=float),
+                   X, vel, origin, world_axis)  # fmt: skip
 
         def tree_force(F: np.ndarray) -> np.ndarray:
-            Fe = F.reshape(-1, 2)
-            moment = X[:, 0] * Fe[:, 1] - X[:, 1] * Fe[:, 0]
-            fx, fz = wm.T @ Fe[:, 0], wm.T @ Fe[:, 1]
-            Q = wm.T @ moment - (origin[:, 0] * fz - origin[:, 1] * fx)
-            for v, mask, a in axes:
-                Q[v] = mask @ (Fe @ a)
+            Q = np.empty(nq)
+            end_tree_force(X, np.ascontiguousarray(F).reshape(E, 2), self._end_w,
+                           self._moves, self._is_prismatic, origin, world_axis, Q)  # fmt: skip
             return Q
 
         K = len(self.names)
