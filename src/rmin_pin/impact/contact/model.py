@@ -116,7 +116,8 @@ class FoamContact:
         )
         self._kernel: ModuleType | None = None  # rmin_pin.impact.contact.strip_kernel, once used
         K = len(geometry.segment_legs)
-        self._buffers = (np.empty((K, 6)), np.empty((K, 4)), np.empty(K, dtype=np.bool_))
+        self._buffers = (np.empty((K, 6)), np.empty((K, 4)), np.empty(K, dtype=np.bool_),
+                         np.empty((K, 4)), np.empty((K, 4)))  # fmt: skip
 
     def __call__(
         self, q, dq, xi: float, dxi: float, details: bool = False, energy: bool = False
@@ -136,16 +137,19 @@ class FoamContact:
             self._kernel = strip_kernel
         kernel = self._kernel
         grid = self._grid
-        S, E, keep = self._buffers
+        S, E, keep, rates, forces = self._buffers
         Q = np.empty(self.geometry.nq)
         status, gap, total, diss, dmax, active, jd, sd, elastic = kernel.contact_kernel(
             np.asarray(q, dtype=float), np.asarray(dq, dtype=float), *self._legs, grid.y,
             self.face.surface + xi, dxi, grid.kw, grid.chi, grid.linear, energy, Q, S, E, keep,
+            rates, forces,
         )  # fmt: skip
+        if status == kernel.GAP:
+            return ContactState(Q, 0.0, 0.0, 0.0, gap, 0.0, 0)
         if status == kernel.FLAT:
             return None
-        out = (status, gap, total, diss, dmax, active, jd, sd, elastic)
-        return _kernel_state(out, Q, S, E, keep, grid, self.geometry.names, details)
+        out = (total, diss, dmax, active, jd, sd, elastic)
+        return _loaded_state(out, Q, S, E, keep, grid, self.geometry.names, details)
 
     def _python(self, q, dq, xi, dxi, details, energy) -> ContactState:
         """The same contact in Python and numpy (the laws of issue 18; the cross-check)."""
@@ -271,6 +275,7 @@ class CapsuleContact:
         self.ifmd = ifmd
         self._grid = StripGrid(face, ifmd)
         self._reference: ReferenceContact | None = None  # built at its first use
+        self._kernel: ModuleType | None = None  # rmin_pin.impact.contact.strip_kernel
         half = 0.5 * face.strip_width
         self._face = np.array([float(face.n[0]), float(face.n[1]), float(face.t[0]),
                                float(face.t[1]), float(face.y[0]) - half,
@@ -286,18 +291,23 @@ class CapsuleContact:
         grid = self._grid
         if grid.options:
             return self._fallback(q, dq, xi, dxi, details, energy)
-        from rmin_pin.impact.contact import strip_kernel as kernel
+        if self._kernel is None:  # numba: imported at the first evaluation
+            from rmin_pin.impact.contact import strip_kernel
 
+            self._kernel = strip_kernel
+        kernel = self._kernel
         ends, rates, tree_force = self.geometry.capsule_states(q, dq)
         S, F, keep = self._buffers
         out = kernel.capsule_kernel(
             ends, rates, self._radius, self._face, grid.y, self.face.surface + xi, dxi,
             grid.kw, grid.chi, grid.linear, energy, S, F, keep,
         )  # fmt: skip
+        if out[0] == kernel.GAP:
+            return ContactState(np.zeros(self.geometry.nq), 0.0, 0.0, 0.0, out[1], 0.0, 0)
         if out[0] == kernel.FLAT:
             return self._fallback(q, dq, xi, dxi, details, energy)
-        Q = tree_force(F) if out[0] == kernel.LOADED else np.zeros(self.geometry.nq)
-        return _kernel_state(out, Q, S, ends, keep, grid, self.geometry.names, details)
+        return _loaded_state(out[2:], tree_force(F), S, ends, keep, grid, self.geometry.names,
+                             details)  # fmt: skip
 
     def _fallback(self, q, dq, xi, dxi, details, energy) -> ContactState:
         """A law of issue 18 or a capsule along ``n``: :class:`ReferenceContact`."""
@@ -306,16 +316,12 @@ class CapsuleContact:
         return self._reference(q, dq, xi, dxi, details, energy)
 
 
-def _kernel_state(out, Q, S, E, keep, grid: StripGrid, names, details: bool) -> ContactState:
-    """The :class:`ContactState` of a kernel's output ``out`` (status, gap, force,
-    dissipation, max depth, active strips, deepest capsule, its s, elastic energy), the
-    tree force ``Q``, the sums ``S`` (K, 6), the end points ``E`` (K, 4) and the kept
-    capsules ``keep`` (K,) of the capsules ``names``."""
-    from rmin_pin.impact.contact.strip_kernel import GAP
-
-    status, gap, total, diss, dmax, active, jd, sd, elastic = out
-    if status == GAP:
-        return ContactState(Q, 0.0, 0.0, 0.0, gap, 0.0, 0)
+def _loaded_state(out, Q, S, E, keep, grid: StripGrid, names, details: bool) -> ContactState:
+    """The :class:`ContactState` of a kernel's loaded output ``out`` (force, dissipation,
+    max depth, active strips, deepest capsule, its s, elastic energy), the tree force
+    ``Q``, the sums ``S`` (K, 6), the end points ``E`` (K, 4) and the kept capsules
+    ``keep`` (K,) of the capsules ``names``."""
+    total, diss, dmax, active, jd, sd, elastic = out
     state = ContactState(Q, total, elastic, diss, -dmax, dmax, active)
     if not details:
         return state

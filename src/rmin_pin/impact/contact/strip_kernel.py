@@ -275,6 +275,8 @@ def contact_kernel(
     sums: np.ndarray,
     ends: np.ndarray,
     keep: np.ndarray,
+    rates: np.ndarray,
+    forces: np.ndarray,
 ):  # pragma: no cover - compiled
     """:class:`rmin_pin.impact.contact.model.FoamContact` on the R-Min family's legs in one
     pass: the capsules' end points and rates in closed form along each leg (Eq. 1),
@@ -284,7 +286,8 @@ def contact_kernel(
     ``base`` (L, 2), ``idx`` / ``lengths`` (L, J) and ``joints`` (L,) describe the legs
     (:class:`rmin_pin.impact.contact.capsules.LinkGeometry`), ``seg_leg`` / ``seg_m`` / ``radius``
     (K,) the capsules, ``face`` as :func:`capsule_kernel`. Fills ``Q`` (nq), ``sums``
-    (K, 6), ``ends`` (K, 4) the end points and ``keep`` (K,); returns what
+    (K, 6), ``ends`` (K, 4) the end points, ``keep`` (K,), ``rates`` (K, 4) the end
+    points' velocities and ``forces`` (K, 4) the forces there; returns what
     :func:`capsule_kernel` returns.
     """
     L, J = idx.shape
@@ -305,7 +308,6 @@ def contact_kernel(
             pts[li, j + 1, 0], pts[li, j + 1, 1] = x, z
             vel[li, j + 1, 0], vel[li, j + 1, 1] = vx, vz
     K = seg_leg.shape[0]
-    rates = np.empty((K, 4))
     for k in range(K):
         li, m = seg_leg[k], seg_m[k]
         ends[k, 0], ends[k, 1], ends[k, 2], ends[k, 3] = (
@@ -316,7 +318,6 @@ def contact_kernel(
         )
     for i in range(Q.shape[0]):
         Q[i] = 0.0
-    forces = np.empty((K, 4))
     out = capsule_kernel(
         ends, rates, radius, face, y, surface, dxi, kw, chi, linear, energy, sums, forces, keep
     )
