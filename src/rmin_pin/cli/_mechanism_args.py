@@ -24,6 +24,7 @@ __all__ = [
     "mechanism_refusal",
     "add_mechanism_arguments",
     "mechanism_from_args",
+    "mechanism_keys_from_args",
     "refuse_mechanism",
     "run_mechanism_export",
     "run_mechanism_gsm",
@@ -35,13 +36,11 @@ __all__ = [
 
 #: The sub-commands that take ``--robot 3rrr`` / ``--mechanism FOLDER``.
 MECHANISM_COMMANDS = (
-    "export", "gsm", "impact", "safety-map", "simulate", "stiffness", "urdf", "view",
-    "workspace",
+    "design", "explore", "export", "gsm", "impact", "safety-map", "simulate", "stiffness",
+    "urdf", "view", "workspace",
 )  # fmt: skip
 #: Why each other sub-command does not (said in one line, before argparse's choices).
 _WHY_NOT = {
-    "design": "a design file holds the R-Min family's parameters (a mechanism is its URDF + YAML)",
-    "explore": "design studies vary the R-Min family's parameters (--set keys)",
     "impact-campaign": "the impact scenarios (Sec. 7) are the family's contact points and plant",
     "impact-study": "the impact scenarios (Sec. 7) are the family's contact points and plant",
     "report": "the report reproduces the paper's tables for the family's robots",
@@ -91,11 +90,20 @@ def mechanism_from_args(args: argparse.Namespace) -> MechanismModel | None:
         source = args.robot
     if source is None:
         return None
-    if getattr(args, "design", None) or getattr(args, "overrides", None):
-        raise InputError("--design and --set apply to the R-Min family, not to a mechanism")
+    if getattr(args, "design", None):
+        raise InputError("--design applies to the R-Min family, not to a mechanism")
     from rmin_pin.mechanism.loading import load_mechanism
 
-    return load_mechanism(source)
+    return load_mechanism(source, mechanism_keys_from_args(args))
+
+
+def mechanism_keys_from_args(args: argparse.Namespace) -> dict[str, object]:
+    """The ``--set KEY=VALUE`` keys of a built-in mechanism generator (numbers; the
+    generator checks the keys and values)."""
+    from rmin_pin.robots.keys import parse_override
+
+    texts = getattr(args, "overrides", None) or []
+    return dict(parse_override(text) for text in texts)
 
 
 def refuse_mechanism(args: argparse.Namespace, what: str) -> None:
@@ -110,9 +118,10 @@ def write_mechanism_files(args: argparse.Namespace) -> list[Path]:
     from rmin_pin.mechanism.builtins import builtin_mechanism
     from rmin_pin.mechanism.files import write_mechanism
 
-    if args.overrides or args.stem:
-        raise InputError("--set and --stem apply to the R-Min family, not to a mechanism")
-    return list(write_mechanism(builtin_mechanism(args.robot), args.out))
+    if args.stem:
+        raise InputError("--stem applies to the R-Min family, not to a mechanism")
+    return list(write_mechanism(builtin_mechanism(args.robot, mechanism_keys_from_args(args)),
+                                args.out))
 
 
 def run_mechanism_export(mm: MechanismModel, args: argparse.Namespace) -> int:

@@ -39,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--config",
         default=None,
         help=f"impact configuration: a Table 4 row ({', '.join(IMPACT_CONFIGURATIONS)}) or one "
-        "of a mechanism's own; default Co for R-Min and the five-bar, the home pose for a mechanism",
+        "of a mechanism's own; default Co for R-Min and the five-bar, a mechanism's home pose",
     )
     p.add_argument(
         "--p",
