@@ -37,6 +37,7 @@ from rmin_pin.control.computed_torque import (
 from rmin_pin.errors import ConvergenceError, InputError, NoEquilibriumError, WorkspaceError
 from rmin_pin.mechanism.dynamics import (
     MechanismCoordinates,
+    MechanismDynamics,
     independent_coordinates,
     mechanism_reduced_dynamics,
 )
@@ -184,6 +185,8 @@ class MechanismController(ComputedTorqueController):
         self._stopped = None
         self.na = robot.motor_index.size
         self._q_hat = reference.q0.copy()
+        self._dyn: MechanismDynamics | None = None
+        self._v_before: np.ndarray | None = None  # q^' of the tick before the last
         self.reset()
         z = np.zeros(self.na)
         self._integral, self._tau, self._last_error = z, z.copy(), z.copy()
@@ -193,16 +196,39 @@ class MechanismController(ComputedTorqueController):
         """Tree ``(q^, q^')``: the held joints at their values (rates 0), the loops closed."""
         rob, c = self.mech, self.mech.coords
         qg = np.concatenate([qa, [v for _, v in rob.held]])
-        q = close_dependent(rob.mm, c, qg, self._q_hat)
+        # Newton from the last estimate moved on by one period (the ticks come every
+        # period) at its rate and the change of rate since the tick before (error
+        # O(dt^3)): one Newton step instead of three
+        guess = self._q_hat
+        if self._dyn is not None:
+            v = self._dyn.q_dot
+            dv = 0.0 if self._v_before is None else v - self._v_before
+            guess = guess + self._dt * (v + 0.5 * dv)
+            self._v_before = v
+        q = close_dependent(rob.mm, c, qg, guess)
         self._q_hat = q
         dqg = np.concatenate([dqa, np.zeros(len(rob.held))])
-        return q, mechanism_reduced_dynamics(rob.mm, c, q, dqg).q_dot
+        dyn = mechanism_reduced_dynamics(rob.mm, c, q, dqg)
+        self._dyn = dyn  # the reduced model at (q^, q^'), reused by decoupling
+        return q, dyn.q_dot
 
     def decoupling(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(Lambda, b)`` of Eq. (21) at the tree state ``(q, q')``."""
-        c = self.mech.coords
-        dyn = mechanism_reduced_dynamics(self.mech.mm, c, q, v[c.generalized])
+        """``(Lambda, b)`` of Eq. (21) at the tree state ``(q, q')`` (the estimate's
+        reduced model when ``(q, q')`` is the last estimate: ``S qg'`` has ``qg'`` in its
+        generalised rows exactly)."""
+        dyn = self._dyn
+        if dyn is None or q is not self._q_hat or v is not dyn.q_dot:
+            c = self.mech.coords
+            dyn = mechanism_reduced_dynamics(self.mech.mm, c, q, v[c.generalized])
         return dyn.decoupling(self.na)
+
+    def gravity_compensation(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``b`` of Eq. (21) at ``q`` at rest: the motor torques holding the estimate (from
+        the estimate's reduced model when ``q`` is the last estimate)."""
+        dyn = self._dyn
+        if dyn is not None and q is self._q_hat:
+            return dyn.at_rest().decoupling(self.na)[1]
+        return self.decoupling(q, 0 * v)[1]
 
     def settle(self, plant, q0: np.ndarray) -> bool:
         """The integral at its steady value for the plant at rest at ``q0`` (as
@@ -226,14 +252,14 @@ class MechanismController(ComputedTorqueController):
         if self.mode == "tracking":
             command = lam @ (ddr + g.kp * e + g.kd * de + g.ki * self._integral) + b
         else:
-            command = self.decoupling(q, 0 * v)[1]
+            command = self.gravity_compensation(q, v)
         tau = saturate(command, self.torque_limit)
         tick = ControllerTick(t, r, dr, e, de, self._integral, command, tau, self.mode)
         if self.mode == "tracking" and self.impact_detector is not None:
             if self.impact_detector(tick):
                 self.detection_time = self.impact_time = float(t)
                 self.mode = "gravity_compensation"
-                command = self.decoupling(q, 0 * v)[1]
+                command = self.gravity_compensation(q, v)
                 tau = saturate(command, self.torque_limit)
                 tick = ControllerTick(t, r, dr, e, de, self._integral, command, tau,
                                       self.mode)  # fmt: skip

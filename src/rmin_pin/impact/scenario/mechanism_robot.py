@@ -267,6 +267,15 @@ class MechanismGeometry:
         self.names = tuple(names)
         self.ends = ends
         self.radius = np.array(radius)
+        # the end points a0 b0 a1 b1 ... as arrays (capsule_states)
+        refs = [p for ab in ends for p in ab]
+        self._end_joint = np.array([p.joint for p in refs], dtype=np.int64)
+        self._end_offset = np.array([p.offset for p in refs])
+        self._end_w = np.array([p.mask for p in refs]) * mm.w  # w_v on the joints moving it
+        self._moves = np.array([p.mask for p in refs], dtype=float)
+        self._v_joint = np.asarray(mm.v_joint, dtype=np.int64)
+        self._is_prismatic = ~np.asarray(mm.revolute, dtype=bool)
+        self._axis = np.asarray(mm.prismatic_axis, dtype=float)
         self._pairs = self._collision_pairs(nodes, mm, parent_joint)
 
     @staticmethod
@@ -302,6 +311,33 @@ class MechanismGeometry:
             return [(mm.position(a), mm.position(b)) for a, b in self.ends]
         return [(mm.point_jacobian(a), mm.point_jacobian(b)) for a, b in self.ends]
 
+    def capsule_states(self, q, dq):
+        """End points ``ends`` (K, 4) ``ax az bx bz`` [m], their velocities ``rates``
+        (K, 4) [m/s] and ``tree_force``, the map ``F (K, 4) -> Q = sum J(X)^T F(X)`` of
+        forces at the end points to the tree generalised force, in one compiled pass
+        (:mod:`rmin_pin.impact.contact.capsule_motion`: the Jacobian of
+        :meth:`rmin_pin.mechanism.model.MechanismModel.point_jacobian`, never built)."""
+        from rmin_pin.impact.contact.capsule_motion import end_motion, end_tree_force
+
+        mm = self.robot.mm
+        mm.kinematics(q)
+        H = np.array([M.homogeneous for M in mm.data.oMi])  # one access per joint placement
+        E, nq = self._end_joint.size, self.nq
+        X, vel = np.empty((E, 2)), np.empty((E, 2))
+        origin, world_axis = np.empty((nq, 2)), np.empty((nq, 2))
+        end_motion(H, self._end_joint, self._end_offset, self._v_joint, self._end_w,
+                   self._moves, self._is_prismatic, self._axis, np.asarray(dq, dtype=float),
+                   X, vel, origin, world_axis)  # fmt: skip
+
+        def tree_force(F: np.ndarray) -> np.ndarray:
+            Q = np.empty(nq)
+            end_tree_force(X, np.ascontiguousarray(F).reshape(E, 2), self._end_w,
+                           self._moves, self._is_prismatic, origin, world_axis, Q)  # fmt: skip
+            return Q
+
+        K = len(self.names)
+        return X.reshape(K, 4), vel.reshape(K, 4), tree_force
+
     def approach_point(self, q) -> np.ndarray:
         """The output point, whose crossing of the contact pose ends a free run."""
         self.robot.mm.kinematics(q)
@@ -313,9 +349,8 @@ class MechanismGeometry:
 
     def joint_states(self, q, dq) -> tuple[list, list]:
         """End points of each capsule and their velocities [m, m/s]."""
-        pj = self._points(q, jac=True)
-        dq = np.asarray(dq)
-        return [[a, b] for (a, _), (b, _) in pj], [[Ja @ dq, Jb @ dq] for (_, Ja), (_, Jb) in pj]
+        ends, rates, _ = self.capsule_states(q, dq)
+        return [[e[:2], e[2:]] for e in ends], [[r[:2], r[2:]] for r in rates]
 
     def segments(self, q, S, dqg, face: Face | None = None, surface: float = -math.inf):
         """Capsules whose top along ``face.n`` is above ``surface`` (all without face),
@@ -351,11 +386,19 @@ class MechanismGeometry:
 
     def collisions(self, q) -> list[LinkCollision]:
         """Pairs of capsules (sharing no joint) that overlap at ``q``."""
-        pts = self._points(q)
+        ends = self.capsule_states(q, np.zeros(self.nq))[0]
+        box = np.column_stack([np.minimum(ends[:, :2], ends[:, 2:]),
+                               np.maximum(ends[:, :2], ends[:, 2:])]).tolist()  # fmt: skip
+        seg = [((e[0], e[1]), (e[2], e[3])) for e in ends.tolist()]
+        r = self.radius.tolist()
         out = []
         for k, j in self._pairs:
-            d = segment_distance(*pts[k], *pts[j])
-            reach = float(self.radius[k] + self.radius[j])
+            reach = r[k] + r[j]
+            bk, bj = box[k], box[j]  # x_lo z_lo x_hi z_hi
+            if (bk[0] - reach > bj[2] or bj[0] - reach > bk[2]
+                    or bk[1] - reach > bj[3] or bj[1] - reach > bk[3]):  # fmt: skip
+                continue  # bounding boxes apart: the segments are farther than reach
+            d = segment_distance(*seg[k], *seg[j])
             if d < reach:
                 out.append(LinkCollision((self.names[k], self.names[j]), d, d - reach))
         return out
