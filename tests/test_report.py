@@ -26,8 +26,10 @@ def test_report_tiny_produces_every_listed_figure(tmp_path):
     missing = [f for f in figures if not (out / f).is_file()]
     assert not missing, f"figures listed but not written: {missing}"
     names = re.findall(r"section `(\w+)` computed", index)
-    for name in ("statics", "workspace", "dynamics", "control", "stiffness", "impact", "design"):
+    for name in ("statics", "workspace", "dynamics", "control", "stiffness", "impact", "design",
+                 "beyond"):
         assert f"section `{name}`" in index
+    assert "## Beyond the paper" in index and "beyond_3rrr_workspace.png" in figures
     # every Markdown table is also a CSV file with the same cells
     import csv
     import json

@@ -179,7 +179,13 @@ def from_design(params: RobotParameters) -> Mechanism:
     urdf = urdf_string(params)
     points, wm = _family_points(params.base_half_width, "P" if params.preload else "leg1_tip")
     three = len(params.legs[0]) == 3
-    wm = WorkingMode(_wm_ranges(params, three), wm.orientations)
+    orient = wm.orientations
+    if not three:
+        # two rigid links per leg: the assembly mode det G_PD > 0 of the family's core is
+        # P clockwise of O12 -> O22 (the distal links not crossed over, Fig. 2a); without
+        # it the continuation of a workspace map steps across the type-2 locus at the top
+        orient += (Orientation("O12", "P", "O22"),)
+    wm = WorkingMode(_wm_ranges(params, three), orient)
     home = _family_home(params)
     if params.preload is not None:
         bar = params.preload

@@ -82,6 +82,10 @@ class MechanismWorkspace:
         return float(np.count_nonzero(inside)) * self.resolution**2
 
 
+#: ``cells.get`` for a cell not tried yet: queued as one that failed from a neighbour
+_UNSOLVED = (CellStatus.NO_SOLUTION, -1, math.nan)
+
+
 def _target(mm: MechanismModel, x: float, z: float, phi: float) -> np.ndarray:
     return np.array([x, z, phi]) if mm.mechanism.output.size == 3 else np.array([x, z])
 
@@ -107,6 +111,21 @@ def _start(mm: MechanismModel, home: MechanismEquilibrium, x0, z0, phi) -> Mecha
     for k in range(1, steps + 1):
         eq = inverse_gsm(mm, a + (b - a) * k / steps, guess=eq, check_working_mode=False)
     return eq
+
+
+def _neighbours(i: int, j: int) -> tuple[tuple[int, int], ...]:
+    return (i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)
+
+
+def _continue(
+    mm: MechanismModel, target: np.ndarray, guess: MechanismEquilibrium
+) -> MechanismEquilibrium | None:
+    """The cell's equilibrium from a neighbour's, or None (no convergence, a branch jump)."""
+    try:
+        eq = inverse_gsm(mm, target, guess=guess, check_working_mode=False)
+    except (ConvergenceError, NoEquilibriumError):
+        return None
+    return None if float(np.max(np.abs(eq.q - guess.q))) > BRANCH_JUMP else eq
 
 
 def mechanism_workspace(
@@ -141,29 +160,37 @@ def mechanism_workspace(
     z0 = round(float(home.output[1]) / resolution) * resolution
     first = _start(mm, home, x0, z0, orientation)
     cells: dict[tuple[int, int], tuple[CellStatus, int, float]] = {}
-    queue: deque[tuple[tuple[int, int], MechanismEquilibrium]] = deque([((0, 0), first)])
-    seen = {(0, 0)}
+    solved: dict[tuple[int, int], MechanismEquilibrium] = {(0, 0): first}  # OK or TORQUE
+    tried: set[tuple[tuple[int, int], tuple[int, int]]] = set()  # (cell, from neighbour)
+    queue: deque[tuple[int, int]] = deque([(0, 0)])
+    pending = {(0, 0)}  # queued, not yet solved
     while queue:
-        (i, j), guess = queue.popleft()
+        i, j = queue.popleft()
+        pending.discard((i, j))
         target = _target(mm, x0 + j * resolution, z0 + i * resolution, orientation)
-        try:
-            eq = inverse_gsm(mm, target, guess=guess, check_working_mode=False)
-        except (ConvergenceError, NoEquilibriumError):
-            cells[(i, j)] = (CellStatus.NO_SOLUTION, -1, math.nan)
-            continue
-        if float(np.max(np.abs(eq.q - guess.q))) > BRANCH_JUMP:
+        # a cell is solved from each solved neighbour in turn until one continues to it
+        # (Newton converges, no branch jump): the map does not depend on which
+        # neighbour the breadth-first order reached it from first
+        froms = [nb for nb in _neighbours(i, j) if nb in solved and ((i, j), nb) not in tried]
+        eq = None
+        for nb in froms if (i, j) != (0, 0) else [(0, 0)]:
+            tried.add(((i, j), nb))
+            eq = _continue(mm, target, solved[nb])
+            if eq is not None:
+                break
+        if eq is None:
             cells[(i, j)] = (CellStatus.NO_SOLUTION, -1, math.nan)
             continue
         status, kind = _classify(mm, eq, limit)
         cells[(i, j)] = (status, kind, eq.torque_ratio)
         if status not in (CellStatus.OK, CellStatus.TORQUE):
             continue
-        for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-            nb = (i + di, j + dj)
-            if nb not in seen:
-                seen.add(nb)
-                queue.append((nb, eq))
-        if len(seen) > max_cells:
+        solved[(i, j)] = eq
+        for nb in _neighbours(i, j):
+            if nb not in pending and cells.get(nb, _UNSOLVED)[0] == CellStatus.NO_SOLUTION:
+                pending.add(nb)
+                queue.append(nb)
+        if len(cells) + len(pending) > max_cells:
             raise InputError(
                 f"the workspace exceeds {max_cells} cells at resolution "
                 f"{resolution} m; use a coarser resolution"

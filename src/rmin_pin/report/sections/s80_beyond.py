@@ -1,0 +1,268 @@
+"""Report section "Beyond the paper": the mechanism core on mechanisms the paper did not
+build — the 3-RRR's constant-orientation workspace, and R-Min with torsion springs
+beside R-Min and the five-bar.
+
+Every number of the comparison comes from the mechanism core
+(:mod:`rmin_pin.mechanism`): R-Min and the five-bar enter as
+:func:`rmin_pin.mechanism.builtins.from_design` of their designs, through the same
+functions as ``rmin_torsion``, so the columns compare like with like. The family core
+computes the same R-Min and five-bar numbers in the sections "workspace" and
+"stiffness"; ``tests/test_report_beyond.py`` holds the two computations equal.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from rmin_pin.mechanism.builtins import from_design, rmin_torsion, three_rrr
+from rmin_pin.mechanism.description import Mechanism, NamedPoint
+from rmin_pin.mechanism.dynamics import independent_coordinates, mechanism_reduced_dynamics
+from rmin_pin.mechanism.gsm import MechanismEquilibrium, inverse_gsm
+from rmin_pin.mechanism.loading import load_mechanism
+from rmin_pin.mechanism.model import MechanismModel
+from rmin_pin.mechanism.stiffness import (
+    mechanism_contact_stiffness,
+    mechanism_controller_stiffness,
+)
+from rmin_pin.mechanism.workspace import CellStatus, MechanismWorkspace, mechanism_workspace
+from rmin_pin.report.builder import ReportSettings, Section, cell, section
+from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
+from rmin_pin.robots.registry import robot_parameters
+from rmin_pin.safety.stiffness import proportional_gain
+from rmin_pin.viz.plots_mechanism import plot_mechanism_workspace
+
+__all__ = [
+    "COMPARED",
+    "ContactRow",
+    "beyond_resolution",
+    "compared_mechanism",
+    "contact_row",
+    "contact_rows",
+    "workspace_border",
+]
+
+#: The mechanisms of the comparison, R-Min with torsion springs first, the five-bar last
+#: (the reference of the ratios).
+COMPARED = ("rmin_torsion", "rmin", "fivebar")
+_LABEL = {"rmin_torsion": "R-Min, torsion springs", "rmin": "R-Min", "fivebar": "five-bar"}
+#: The configurations of the comparison (Table 4) and the torque limit of its maps [N m]
+CONFIGS = ("Co", "Cp")
+TORQUE_LIMIT = 23.9
+#: The contact point of Co on the distal arm of leg 2 (Sec. 5.2.1): the passive joint
+#: O23 of R-Min's legs, the middle of link (2, 2) of the five-bar
+_DISTAL = {
+    "rmin_torsion": NamedPoint("O23", "link_23"),
+    "rmin": NamedPoint("O23", "link_23"),
+    "fivebar": NamedPoint("mid22", "link_22", (0.2, 0.0)),
+}
+
+
+def beyond_resolution(settings: ReportSettings) -> float:
+    """Cell size of the section's maps [m]: twice the report's (a map of the mechanism
+    core solves each cell in Python; at the report's 5 mm the four maps would take a
+    minute), and at most 20 mm."""
+    return min(2.0 * settings.workspace_resolution, 0.02)
+
+
+def compared_mechanism(name: str) -> Mechanism:
+    """The description of one of :data:`COMPARED`, with its distal contact point named."""
+    mech = rmin_torsion() if name == "rmin_torsion" else from_design(robot_parameters(name))
+    point = _DISTAL[name]
+    if point.name in {p.name for p in mech.points}:
+        return mech
+    return replace(mech, points=(*mech.points, point))
+
+
+@dataclass(frozen=True)
+class ContactRow:
+    """Stiffness and effective mass of one mechanism at one configuration of Table 4.
+
+    Attributes
+    ----------
+    mechanism, config, point : str
+    theta : float
+        Impact direction theta_c [rad].
+    kr : float
+        Stiffness along theta_c, motors held by the controller's Kp (Eq. 24) [N/m].
+    m_eff : float
+        Effective mass ``1 / (n^T Jg M^-1 Jg^T n)`` along theta_c, motors free [kg].
+    max_torque : float
+        Largest motor torque of the equilibrium [N m].
+    """
+
+    mechanism: str
+    config: str
+    point: str
+    theta: float
+    kr: float
+    m_eff: float
+    max_torque: float
+
+
+def _continue_to(mm: MechanismModel, p: np.ndarray) -> MechanismEquilibrium:
+    """The equilibrium at the output ``p`` by continuation from home in 10 mm steps."""
+    eq = mm.home_equilibrium
+    assert eq is not None
+    a = eq.output
+    steps = max(1, math.ceil(float(np.max(np.abs(p - a))) / 0.01))
+    for k in range(1, steps + 1):
+        eq = inverse_gsm(mm, a + (p - a) * k / steps, guess=eq)
+    return eq
+
+
+def contact_row(mm: MechanismModel, name: str, config: str) -> ContactRow:
+    """kr and m_eff of ``mm`` (one of :data:`COMPARED`) at ``config`` (App. C, Eq. 19)."""
+    cfg = IMPACT_CONFIGURATIONS[config]
+    point = _DISTAL[name].name if cfg.on_distal_arm else "output"
+    eq = _continue_to(mm, np.array(cfg.p))
+    u = cfg.direction
+    coords = independent_coordinates(mm, mm.home_q)
+    Kp = mechanism_controller_stiffness(mm, eq, proportional_gain(), coords)
+    kr = mechanism_contact_stiffness(mm, eq, Kp, point).along(u)
+    dyn = mechanism_reduced_dynamics(mm, coords, eq.q, np.zeros(coords.generalized.size))
+    mm.kinematics(eq.q)
+    _, Jc = mm.point_jacobian(mm.output_point if point == "output" else mm.points[point])
+    Jg = Jc @ dyn.S
+    m_eff = 1.0 / float(u @ Jg @ np.linalg.solve(dyn.M, Jg.T) @ u)
+    label = "P" if point == "output" else point
+    tau = float(np.max(np.abs(eq.motor_torques)))
+    return ContactRow(name, config, label, cfg.theta_c, kr, m_eff, tau)
+
+
+def contact_rows(mm: MechanismModel, name: str) -> dict[str, ContactRow]:
+    """:func:`contact_row` at each of :data:`CONFIGS`."""
+    return {c: contact_row(mm, name, c) for c in CONFIGS}
+
+
+def workspace_border(ws: MechanismWorkspace) -> dict[CellStatus, int]:
+    """What bounds the workspace: for each cause, the number of cells outside it that
+    touch a workspace cell (4-neighbours; the grid's edge counts as NO_SOLUTION)."""
+    ok = ws.status == CellStatus.OK
+    padded = np.pad(ws.status, 1, constant_values=int(CellStatus.NO_SOLUTION))
+    okp = np.pad(ok, 1)
+    touch = np.zeros_like(okp)
+    for axis, shift in ((0, 1), (0, -1), (1, 1), (1, -1)):
+        touch |= np.roll(okp, shift, axis=axis)
+    border = touch & ~okp
+    return {
+        CellStatus(s): int(np.count_nonzero(border & (padded == s)))
+        for s in CellStatus
+        if s != CellStatus.OK and np.any(border & (padded == s))
+    }
+
+
+_CAUSE = {
+    CellStatus.TORQUE: "a motor torque above the limit",
+    CellStatus.NO_SOLUTION: "no equilibrium: out of reach (a leg stretched, type 1)",
+    CellStatus.WORKING_MODE: "the working mode left",
+    CellStatus.UNSTABLE: "unstable",
+    CellStatus.SINGULAR: "singular (type 1, 2 or constraint)",
+    CellStatus.UNVISITED: "not reached by continuation",
+}
+
+
+def _three_rrr_part(out: Path, h: float) -> tuple[str, str]:
+    mm = load_mechanism(three_rrr())
+    assert mm.home_equilibrium is not None
+    limit = mm.mechanism.motor_torque_limit
+    ws = mechanism_workspace(mm, mm.home_equilibrium, h, 0.0, limit)
+    fig = "beyond_3rrr_workspace.png"
+    plt.close(plot_mechanism_workspace(ws, "3-RRR, φ = 0", out / fig))
+    rows = ["| border of the 3-RRR's workspace: outside cell | cells |", "|---|---|"]
+    rows += [f"| {_CAUSE[s]} | {n} |" for s, n in workspace_border(ws).items()]
+    kinds = {1: "type 1", 2: "type 2", 3: "type 3", 4: "constraint"}
+    sing = [kinds.get(int(k), str(k)) for k in ws.singularity[ws.status == CellStatus.SINGULAR]]
+    md = f"""### The 3-RRR's constant-orientation workspace
+
+The planar 3-RRR of issue 22 (`rmin_pin.load("3rrr")`: base joints on a 0.30 m circle,
+links 0.20 m, platform joints on a 0.06 m circle, in the vertical plane) at the platform
+orientation φ = 0, by continuation of the inverse geometrico-static model from the home
+pose on a {h * 1e3:g} mm grid (`mechanism_workspace`). A cell is in the workspace when its
+equilibrium is in the working mode (each leg's elbow on its side), stable, not singular
+(inverse condition numbers of G_AD, G_PD and of the constraints above the threshold) and
+needs no motor torque above {limit:g} N m.
+
+| | area [m²] |
+|---|---|
+| 3-RRR, φ = 0, no torque limit | {ws.unlimited_area:.4f} |
+| 3-RRR, φ = 0, \\|τ\\| ≤ {limit:g} N m | {ws.area:.4f} |
+
+{chr(10).join(rows)}
+
+Singular cells met by the continuation: {len(sing)} ({", ".join(sing) or "none"}). The
+reach (a leg stretched: the inverse model's type-1 fold) bounds the map on all sides; the
+torque limit cuts it along a line through the middle, where gravity on the platform is
+carried by the motors at the longest lever arms.
+"""
+    return md, fig
+
+
+@section("beyond")
+def beyond_section(out: Path, settings: ReportSettings) -> Section:
+    """The 3-RRR at φ = 0; R-Min with torsion springs beside R-Min and the five-bar."""
+    h = beyond_resolution(settings)
+    md3, fig3 = _three_rrr_part(out, h)
+    areas: dict[str, tuple[float, float]] = {}
+    rows: dict[str, dict[str, ContactRow]] = {}
+    figures = [fig3]
+    for name in COMPARED:
+        mm = load_mechanism(compared_mechanism(name))
+        assert mm.home_equilibrium is not None
+        ws = mechanism_workspace(mm, mm.home_equilibrium, h, 0.0, TORQUE_LIMIT)
+        areas[name] = (ws.unlimited_area, ws.area)
+        rows[name] = contact_rows(mm, name)
+        if name == "rmin_torsion":
+            fig = "beyond_rmin_torsion_workspace.png"
+            plt.close(plot_mechanism_workspace(ws, _LABEL[name], out / fig))
+            figures.append(fig)
+    ref = "fivebar"
+    tab = [
+        "| mechanism | area, no limit [m²] | area, \\|τ\\| ≤ 23.9 N m [m²] | area / five-bar "
+        "| Co: kr at O23 [N/m] | Co: m_eff at O23 [kg] | Cp: kr at P [N/m] "
+        "| Cp: m_eff at P [kg] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    ratios = [
+        "| mechanism / five-bar | area | kr Co | m_eff Co | kr Cp | m_eff Cp |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name in COMPARED:
+        co, cp = rows[name]["Co"], rows[name]["Cp"]
+        tab.append(
+            f"| {_LABEL[name]} | {areas[name][0]:.4f} | {areas[name][1]:.4f} | "
+            f"{areas[name][1] / areas[ref][1]:.3f} | {co.kr:.0f} | {co.m_eff:.3f} | "
+            f"{cp.kr:.0f} | {cp.m_eff:.3f} |"
+        )
+        if name != ref:
+            r = rows[ref]
+            ratios.append(
+                f"| {_LABEL[name]} | {areas[name][1] / areas[ref][1]:.3f} | "
+                f"{co.kr / r['Co'].kr:.3f} | {co.m_eff / r['Co'].m_eff:.3f} | "
+                f"{cp.kr / r['Cp'].kr:.3f} | {cp.m_eff / r['Cp'].m_eff:.3f} |"
+            )
+    tau = max(r.max_torque for by in rows.values() for r in by.values())
+    md = f"""{md3}
+### R-Min with torsion springs beside R-Min and the five-bar
+
+`rmin_torsion` (issue 22): R-Min's legs, base and motors (Table 1) without the preload bar,
+a torsion spring of 2.0 N m/rad (rest angle 0) on each passive joint O13, O23. R-Min and the
+five-bar enter through `rmin_pin.mechanism.builtins.from_design` of their designs and the
+same functions of the mechanism core (workspace by continuation on a {h * 1e3:g} mm grid,
+motor torques ≤ {TORQUE_LIMIT:g} N m; stiffness of Appendix C with the controller's Kp of
+Eq. (24); effective mass 1/(nᵀ Jg M⁻¹ Jgᵀ n) on the reduced model of Eq. (19), motors
+free). The configurations are Table 4's Co (contact on the distal arm of leg 2: O23, the
+middle of link (2, 2) for the five-bar) and Cp (contact at P), along θc; the largest motor
+torque at them is {cell(tau, ".1f")} N m. The family core's numbers for R-Min and the
+five-bar (sections "workspace" and "stiffness", at the report's own grid) are an
+independent computation of the same quantities: a test holds the two equal.
+
+{chr(10).join(tab)}
+
+{chr(10).join(ratios)}
+"""
+    return Section("Beyond the paper", md, tuple(figures))

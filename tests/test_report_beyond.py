@@ -1,0 +1,89 @@
+"""The report's section "Beyond the paper": the mechanism core's numbers for R-Min and
+the five-bar (``from_design``) against the family core's (an independent computation:
+its own model, equilibrium solver, workspace continuation, stiffness and effective mass),
+and the border counts against a plain loop over the cells."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rmin_pin.core.loading import load
+from rmin_pin.mechanism.loading import load_mechanism
+from rmin_pin.mechanism.workspace import CellStatus, mechanism_workspace
+from rmin_pin.report.builder import ReportSettings
+from rmin_pin.report.sections.s80_beyond import (
+    TORQUE_LIMIT,
+    beyond_resolution,
+    compared_mechanism,
+    contact_row,
+    workspace_border,
+)
+from rmin_pin.safety.assessment import assess_configuration
+from rmin_pin.statics.workspace import compute_workspace
+
+
+@pytest.fixture(scope="module", params=["rmin", "fivebar"])
+def pair(request):
+    name = request.param
+    return name, load(name), load_mechanism(compared_mechanism(name))
+
+
+@pytest.mark.parametrize("config", ["Co", "Cp"])
+def test_kr_and_m_eff_equal_the_family_cores(pair, config):
+    """kr and m_eff of the section (mechanism core) = the stiffness section's (family
+    core: ``assess_configuration``), same point, same direction θc."""
+    name, robot, mm = pair
+    row = contact_row(mm, name, config)
+    fam = assess_configuration(robot, config)
+    assert row.point == {"Co": {"rmin": "O23", "fivebar": "mid22"}[name], "Cp": "P"}[config]
+    assert row.theta == pytest.approx(fam.theta, abs=1e-12)
+    assert row.kr == pytest.approx(fam.kr, rel=1e-8)
+    assert row.m_eff == pytest.approx(fam.m_eff, rel=1e-8)
+
+
+def test_workspace_areas_equal_the_family_cores(pair):
+    """The same grid (cell centres on multiples of h), the same cells: torque-limited and
+    unlimited areas of the two cores are equal (cell for cell)."""
+    name, robot, mm = pair
+    h = beyond_resolution(ReportSettings.tiny())
+    ws = mechanism_workspace(mm, mm.home_equilibrium, h, 0.0, TORQUE_LIMIT)
+    fam = compute_workspace(robot, h, progress=False)
+    assert ws.unlimited_area == pytest.approx(fam.area, rel=1e-12)
+    assert ws.area == pytest.approx(fam.with_torque_limit(TORQUE_LIMIT).area, rel=1e-12)
+
+
+def test_five_bar_stays_out_of_the_crossed_assembly_mode():
+    """From home straight up x = 0 the five-bar's distal links become collinear between
+    z = -0.06 and -0.05 m (type 2); above, the family core finds no equilibrium in its
+    working mode, and the mechanism core flags the working mode left."""
+    from rmin_pin.mechanism.gsm import inverse_gsm
+    from rmin_pin.statics.equilibrium import inverse_geometrico_static
+
+    mm = load_mechanism(compared_mechanism("fivebar"))
+    eq = mm.home_equilibrium
+    for z in np.linspace(-0.47, -0.03, 45):
+        eq = inverse_gsm(mm, np.array([0.0, z]), guess=eq, check_working_mode=False)
+        below = z < -0.055
+        assert (not eq.violations) == below, (z, eq.violations)
+    with pytest.raises(Exception, match="(?i)equilibrium|working mode"):
+        inverse_geometrico_static(load("fivebar"), np.array([0.0, -0.03]))
+
+
+def test_workspace_border_against_a_loop_over_the_cells():
+    mm = load_mechanism("3rrr")
+    ws = mechanism_workspace(mm, mm.home_equilibrium, 0.02, 0.0, 3.0)
+    nz, nx = ws.status.shape
+    counts: dict[int, int] = {}
+    for i in range(-1, nz + 1):
+        for j in range(-1, nx + 1):
+            inside = 0 <= i < nz and 0 <= j < nx
+            s = int(ws.status[i, j]) if inside else int(CellStatus.NO_SOLUTION)
+            if s == CellStatus.OK:
+                continue
+            nbs = [(i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)]
+            if any(0 <= a < nz and 0 <= b < nx and ws.status[a, b] == CellStatus.OK
+                   for a, b in nbs):
+                counts[s] = counts.get(s, 0) + 1
+    assert {int(k): v for k, v in workspace_border(ws).items()} == counts
+    assert counts[CellStatus.TORQUE] > 0 and counts[CellStatus.NO_SOLUTION] > 0
