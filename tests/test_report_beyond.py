@@ -36,10 +36,11 @@ def test_kr_and_m_eff_equal_the_family_cores(pair, config):
     name, robot, mm = pair
     row = contact_row(mm, name, config)
     fam = assess_configuration(robot, config)
-    assert row.point == {"Co": {"rmin": "O23", "fivebar": "mid22"}[name], "Cp": "P"}[config]
+    assert row.point == {"Co": {"rmin": "O23", "fivebar": "link_22@0.2"}[name], "Cp": "P"}[config]
     assert row.theta == pytest.approx(fam.theta, abs=1e-12)
     assert row.kr == pytest.approx(fam.kr, rel=1e-8)
     assert row.m_eff == pytest.approx(fam.m_eff, rel=1e-8)
+    assert row.annex_a_head == pytest.approx(fam.transient["ifmd", "head"].peak_force, rel=1e-8)
 
 
 def test_workspace_areas_equal_the_family_cores(pair):

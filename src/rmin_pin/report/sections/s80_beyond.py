@@ -12,28 +12,21 @@ computes the same R-Min and five-bar numbers in the sections "workspace" and
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 from rmin_pin.mechanism.builtins import from_design, rmin_torsion, three_rrr
-from rmin_pin.mechanism.description import Mechanism, NamedPoint
-from rmin_pin.mechanism.dynamics import independent_coordinates, mechanism_reduced_dynamics
-from rmin_pin.mechanism.gsm import MechanismEquilibrium, inverse_gsm
+from rmin_pin.mechanism.configurations import find_configuration
+from rmin_pin.mechanism.description import Mechanism
 from rmin_pin.mechanism.loading import load_mechanism
 from rmin_pin.mechanism.model import MechanismModel
-from rmin_pin.mechanism.stiffness import (
-    mechanism_contact_stiffness,
-    mechanism_controller_stiffness,
-)
 from rmin_pin.mechanism.workspace import CellStatus, MechanismWorkspace, mechanism_workspace
 from rmin_pin.report.builder import ReportSettings, Section, cell, section
-from rmin_pin.robots.configurations import IMPACT_CONFIGURATIONS
 from rmin_pin.robots.registry import robot_parameters
-from rmin_pin.safety.stiffness import proportional_gain
+from rmin_pin.safety.mechanism_contact import assess_mechanism_contact, configuration_equilibrium
 from rmin_pin.viz.plots_mechanism import plot_mechanism_workspace
 
 __all__ = [
@@ -53,13 +46,6 @@ _LABEL = {"rmin_torsion": "R-Min, torsion springs", "rmin": "R-Min", "fivebar": 
 #: The configurations of the comparison (Table 4) and the torque limit of its maps [N m]
 CONFIGS = ("Co", "Cp")
 TORQUE_LIMIT = 23.9
-#: The contact point of Co on the distal arm of leg 2 (Sec. 5.2.1): the passive joint
-#: O23 of R-Min's legs, the middle of link (2, 2) of the five-bar
-_DISTAL = {
-    "rmin_torsion": NamedPoint("O23", "link_23"),
-    "rmin": NamedPoint("O23", "link_23"),
-    "fivebar": NamedPoint("mid22", "link_22", (0.2, 0.0)),
-}
 
 
 def beyond_resolution(settings: ReportSettings) -> float:
@@ -70,12 +56,8 @@ def beyond_resolution(settings: ReportSettings) -> float:
 
 
 def compared_mechanism(name: str) -> Mechanism:
-    """The description of one of :data:`COMPARED`, with its distal contact point named."""
-    mech = rmin_torsion() if name == "rmin_torsion" else from_design(robot_parameters(name))
-    point = _DISTAL[name]
-    if point.name in {p.name for p in mech.points}:
-        return mech
-    return replace(mech, points=(*mech.points, point))
+    """The description of one of :data:`COMPARED` (with Table 4's configurations)."""
+    return rmin_torsion() if name == "rmin_torsion" else from_design(robot_parameters(name))
 
 
 @dataclass(frozen=True)
@@ -93,6 +75,9 @@ class ContactRow:
         Effective mass ``1 / (n^T Jg M^-1 Jg^T n)`` along theta_c, motors free [kg].
     max_torque : float
         Largest motor torque of the equilibrium [N m].
+    annex_a_head : float
+        ISO/TS 15066 Annex A peak force on the IFMD's head setting (Table 3) at the
+        configuration's speed (1 m/s), from m_eff [N].
     """
 
     mechanism: str
@@ -102,36 +87,18 @@ class ContactRow:
     kr: float
     m_eff: float
     max_torque: float
-
-
-def _continue_to(mm: MechanismModel, p: np.ndarray) -> MechanismEquilibrium:
-    """The equilibrium at the output ``p`` by continuation from home in 10 mm steps."""
-    eq = mm.home_equilibrium
-    assert eq is not None
-    a = eq.output
-    steps = max(1, math.ceil(float(np.max(np.abs(p - a))) / 0.01))
-    for k in range(1, steps + 1):
-        eq = inverse_gsm(mm, a + (p - a) * k / steps, guess=eq)
-    return eq
+    annex_a_head: float
 
 
 def contact_row(mm: MechanismModel, name: str, config: str) -> ContactRow:
-    """kr and m_eff of ``mm`` (one of :data:`COMPARED`) at ``config`` (App. C, Eq. 19)."""
-    cfg = IMPACT_CONFIGURATIONS[config]
-    point = _DISTAL[name].name if cfg.on_distal_arm else "output"
-    eq = _continue_to(mm, np.array(cfg.p))
-    u = cfg.direction
-    coords = independent_coordinates(mm, mm.home_q)
-    Kp = mechanism_controller_stiffness(mm, eq, proportional_gain(), coords)
-    kr = mechanism_contact_stiffness(mm, eq, Kp, point).along(u)
-    dyn = mechanism_reduced_dynamics(mm, coords, eq.q, np.zeros(coords.generalized.size))
-    mm.kinematics(eq.q)
-    _, Jc = mm.point_jacobian(mm.output_point if point == "output" else mm.points[point])
-    Jg = Jc @ dyn.S
-    m_eff = 1.0 / float(u @ Jg @ np.linalg.solve(dyn.M, Jg.T) @ u)
-    label = "P" if point == "output" else point
+    """kr and m_eff of ``mm`` at its configuration ``config`` (App. C, Eq. 19), through
+    :func:`rmin_pin.safety.mechanism_contact.assess_mechanism_contact`."""
+    cfg = find_configuration(mm.mechanism.configurations, config, mm.name)
+    eq = configuration_equilibrium(mm, cfg)
+    c = assess_mechanism_contact(mm, eq, cfg.point, cfg.theta_c, cfg.speed, cfg.body_region)
     tau = float(np.max(np.abs(eq.motor_torques)))
-    return ContactRow(name, config, label, cfg.theta_c, kr, m_eff, tau)
+    head = c.transient["ifmd"].peak_force
+    return ContactRow(name, config, cfg.point, cfg.theta_c, c.kr, c.m_eff, tau, head)
 
 
 def contact_rows(mm: MechanismModel, name: str) -> dict[str, ContactRow]:
@@ -222,28 +189,31 @@ def beyond_section(out: Path, settings: ReportSettings) -> Section:
             figures.append(fig)
     ref = "fivebar"
     tab = [
-        "| mechanism | area, no limit [m²] | area, \\|τ\\| ≤ 23.9 N m [m²] | area / five-bar "
-        "| Co: kr at O23 [N/m] | Co: m_eff at O23 [kg] | Cp: kr at P [N/m] "
-        "| Cp: m_eff at P [kg] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| mechanism | area, no limit [m²] | area, \\|τ\\| ≤ 23.9 N m [m²] "
+        "| Co: kr, distal arm [N/m] | Co: m_eff, distal arm [kg] | Cp: kr at P [N/m] "
+        "| Cp: m_eff at P [kg] | Co: head, Annex A [N] | Cp: head, Annex A [N] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     ratios = [
-        "| mechanism / five-bar | area | kr Co | m_eff Co | kr Cp | m_eff Cp |",
-        "|---|---|---|---|---|---|",
+        "| mechanism / five-bar | area | kr Co | m_eff Co | kr Cp | m_eff Cp "
+        "| head Annex A Co | head Annex A Cp |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for name in COMPARED:
         co, cp = rows[name]["Co"], rows[name]["Cp"]
         tab.append(
             f"| {_LABEL[name]} | {areas[name][0]:.4f} | {areas[name][1]:.4f} | "
-            f"{areas[name][1] / areas[ref][1]:.3f} | {co.kr:.0f} | {co.m_eff:.3f} | "
-            f"{cp.kr:.0f} | {cp.m_eff:.3f} |"
+            f"{co.kr:.0f} | {co.m_eff:.3f} | {cp.kr:.0f} | {cp.m_eff:.3f} | "
+            f"{co.annex_a_head:.0f} | {cp.annex_a_head:.0f} |"
         )
         if name != ref:
             r = rows[ref]
             ratios.append(
                 f"| {_LABEL[name]} | {areas[name][1] / areas[ref][1]:.3f} | "
                 f"{co.kr / r['Co'].kr:.3f} | {co.m_eff / r['Co'].m_eff:.3f} | "
-                f"{cp.kr / r['Cp'].kr:.3f} | {cp.m_eff / r['Cp'].m_eff:.3f} |"
+                f"{cp.kr / r['Cp'].kr:.3f} | {cp.m_eff / r['Cp'].m_eff:.3f} | "
+                f"{co.annex_a_head / r['Co'].annex_a_head:.3f} | "
+                f"{cp.annex_a_head / r['Cp'].annex_a_head:.3f} |"
             )
     tau = max(r.max_torque for by in rows.values() for r in by.values())
     md = f"""{md3}
@@ -252,17 +222,29 @@ def beyond_section(out: Path, settings: ReportSettings) -> Section:
 `rmin_torsion` (issue 22): R-Min's legs, base and motors (Table 1) without the preload bar,
 a torsion spring of 2.0 N m/rad (rest angle 0) on each passive joint O13, O23. R-Min and the
 five-bar enter through `rmin_pin.mechanism.builtins.from_design` of their designs and the
-same functions of the mechanism core (workspace by continuation on a {h * 1e3:g} mm grid,
-motor torques ≤ {TORQUE_LIMIT:g} N m; stiffness of Appendix C with the controller's Kp of
-Eq. (24); effective mass 1/(nᵀ Jg M⁻¹ Jgᵀ n) on the reduced model of Eq. (19), motors
-free). The configurations are Table 4's Co (contact on the distal arm of leg 2: O23, the
-middle of link (2, 2) for the five-bar) and Cp (contact at P), along θc; the largest motor
-torque at them is {cell(tau, ".1f")} N m. The family core's numbers for R-Min and the
-five-bar (sections "workspace" and "stiffness", at the report's own grid) are an
-independent computation of the same quantities: a test holds the two equal.
+same functions of the mechanism core: workspace by continuation on a {h * 1e3:g} mm grid
+with motor torques ≤ {TORQUE_LIMIT:g} N m (`mechanism_workspace`); at Table 4's Co (contact
+on the distal arm of leg 2: O23, the middle of link (2, 2) `link_22@0.2` for the five-bar)
+and Cp (contact at P), along θc, the stiffness kr of Appendix C with the controller's Kp of
+Eq. (24), the effective mass m_eff = 1/(nᵀ Jg M⁻¹ Jgᵀ n) on the reduced model of Eq. (19)
+with the motors free, and ISO/TS 15066 Annex A's peak force F = v√(μk) on the IFMD's head
+setting (Table 3) at 1 m/s (`assess_mechanism_contact`, the configurations carried by each
+mechanism). The largest motor torque at these configurations is {cell(tau, ".1f")} N m.
+The family core computes R-Min's and the five-bar's areas, kr, m_eff and Annex A forces on
+its own (sections "workspace" and "stiffness"): `tests/test_report_beyond.py` holds the
+two cores equal on the same grid.
 
 {chr(10).join(tab)}
 
 {chr(10).join(ratios)}
-"""
+{_impact_note()}"""
     return Section("Beyond the paper", md, tuple(figures))
+
+
+def _impact_note() -> str:
+    return """
+**Simulated head impacts** (the tree plant and controller of each mechanism, at Co and Cp,
+1 m/s): not in this section yet — the impact pipeline for any mechanism had not landed on
+`main` when the section was written; the Annex A columns above are the prediction from
+m_eff alone (a rigid robot mass, no foam).
+"""
