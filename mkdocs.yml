@@ -20,6 +20,7 @@ nav:
   - Export (MuJoCo, YAML): export.md
   - Pinocchio at home: pinocchio.md
   - Any planar mechanism: mechanisms.md
+  - Your own mechanism: own-mechanism.md
   - API reference: api.md
   - Reproduction report (gallery): report/index.md
 plugins:
