@@ -162,9 +162,11 @@ needs no motor torque above {limit:g} N m.
 {chr(10).join(rows)}
 
 Singular cells met by the continuation: {len(sing)} ({", ".join(sing) or "none"}). The
-reach (a leg stretched: the inverse model's type-1 fold) bounds the map on all sides; the
-torque limit cuts it along a line through the middle, where gravity on the platform is
-carried by the motors at the longest lever arms.
+reach (a leg stretched: the inverse model's type-1 fold, where Newton finds no
+equilibrium) bounds the map; the torque limit removes a band along the right-hand side
+(figure `beyond_3rrr_workspace.png`). The base is mirror-symmetric about x = 0 but the
+working mode is not (every elbow turns the same way, C_i counter-clockwise of A_i → B_i),
+so neither is the map.
 """
     return md, fig
 
@@ -237,8 +239,38 @@ two cores equal on the same grid.
 {chr(10).join(tab)}
 
 {chr(10).join(ratios)}
+
+{_reading(areas, rows)}
 {_impact_note()}"""
     return Section("Beyond the paper", md, tuple(figures))
+
+
+def _reading(areas: dict[str, tuple[float, float]], rows) -> str:
+    """What the table says, from its numbers."""
+    t, r, f = (rows[n] for n in COMPARED)
+    mass = _than(t["Cp"].m_eff, r["Cp"].m_eff, f["Cp"].m_eff, "lighter", "heavier")
+    stiff = _than(t["Cp"].kr, r["Cp"].kr, f["Cp"].kr, "softer", "stiffer")
+    limited = "no cell" if areas["rmin_torsion"][0] == areas["rmin_torsion"][1] else "some cells"
+    return (
+        f"**Reading.** Without the preload bar the torque limit removes {limited} of "
+        f"R-Min-with-torsion-springs' map (R-Min loses "
+        f"{1 - areas['rmin'][1] / areas['rmin'][0]:.1%} of its own to it). On the distal arm "
+        f"(Co) both R-Min variants are about {t['Co'].m_eff / f['Co'].m_eff:.0%} of the "
+        f"five-bar's effective mass, and the torsion springs make the arm softer still "
+        f"(kr {t['Co'].kr:.0f} N/m against {r['Co'].kr:.0f} N/m for R-Min); at P (Cp) "
+        f"the torsion-spring variant is {mass} ({t['Cp'].m_eff:.3f} kg) and {stiff} "
+        f"({t['Cp'].kr:.0f} N/m) (the controller's Kp of Eq. 24 grows with the reduced "
+        f"inertia)."
+    )
+
+
+def _than(v: float, rmin: float, fivebar: float, less: str, more: str) -> str:
+    """``v`` against R-Min's and the five-bar's, in words."""
+    if v < min(rmin, fivebar):
+        return f"{less} than both R-Min and the five-bar"
+    if v > max(rmin, fivebar):
+        return f"{more} than both R-Min and the five-bar"
+    return f"between R-Min and the five-bar ({less} than {'R-Min' if v < rmin else 'the five-bar'})"
 
 
 def _impact_note() -> str:
