@@ -71,6 +71,21 @@ def test_five_bar_stays_out_of_the_crossed_assembly_mode():
         inverse_geometrico_static(load("fivebar"), np.array([0.0, -0.03]))
 
 
+def test_head_impact_equals_the_family_pipeline():
+    """The section's simulated head impact of R-Min at Co (mechanism pipeline on
+    ``from_design(rmin)``, the encoder estimate holding q13 = q23 = 0) = the family
+    pipeline's (its own plant, capsules, contact kernel and controller), same settings."""
+    from dataclasses import replace
+
+    from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
+    from rmin_pin.report.sections.s80_beyond import head_impact
+
+    mm = load_mechanism(compared_mechanism("rmin"))
+    family = simulate_impact(replace(ImpactScenario(robot="rmin", config="Co"), t_after=0.05))
+    # 2e-5: the two pipelines' motor references interpolate differently (3e-6 measured)
+    assert head_impact(mm, "Co", quick=True) == pytest.approx(family.peak_force, rel=2e-5)
+
+
 def test_workspace_border_against_a_loop_over_the_cells():
     mm = load_mechanism("3rrr")
     ws = mechanism_workspace(mm, mm.home_equilibrium, 0.02, 0.0, 3.0)

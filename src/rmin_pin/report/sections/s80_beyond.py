@@ -12,12 +12,17 @@ computes the same R-Min and five-bar numbers in the sections "workspace" and
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 
+from rmin_pin.impact.scenario.mechanism_run import (
+    MechanismImpactScenario,
+    simulate_mechanism_impact,
+)
 from rmin_pin.mechanism.builtins import from_design, rmin_torsion, three_rrr
 from rmin_pin.mechanism.configurations import find_configuration
 from rmin_pin.mechanism.description import Mechanism
@@ -46,6 +51,10 @@ _LABEL = {"rmin_torsion": "R-Min, torsion springs", "rmin": "R-Min", "fivebar": 
 #: The configurations of the comparison (Table 4) and the torque limit of its maps [N m]
 CONFIGS = ("Co", "Cp")
 TORQUE_LIMIT = 23.9
+#: Passive joints the controller's encoder estimate holds (Sec. 4.2: R-Min's distal
+#: joints taken straight, as the family's controller); the default holds the torsion
+#: springs' joints at rest
+_HELD = {"rmin": (("q13", 0.0), ("q23", 0.0))}
 
 
 def beyond_resolution(settings: ReportSettings) -> float:
@@ -78,6 +87,8 @@ class ContactRow:
     annex_a_head : float
         ISO/TS 15066 Annex A peak force on the IFMD's head setting (Table 3) at the
         configuration's speed (1 m/s), from m_eff [N].
+    head_peak : float
+        Peak sensor force of the simulated head impact at 1 m/s [N] (NaN: not simulated).
     """
 
     mechanism: str
@@ -88,6 +99,7 @@ class ContactRow:
     m_eff: float
     max_torque: float
     annex_a_head: float
+    head_peak: float = math.nan
 
 
 def contact_row(mm: MechanismModel, name: str, config: str) -> ContactRow:
@@ -101,9 +113,26 @@ def contact_row(mm: MechanismModel, name: str, config: str) -> ContactRow:
     return ContactRow(name, config, cfg.point, cfg.theta_c, c.kr, c.m_eff, tau, head)
 
 
-def contact_rows(mm: MechanismModel, name: str) -> dict[str, ContactRow]:
-    """:func:`contact_row` at each of :data:`CONFIGS`."""
-    return {c: contact_row(mm, name, c) for c in CONFIGS}
+def head_impact(mm: MechanismModel, config: str, quick: bool = False) -> float:
+    """Peak sensor force [N] of the simulated head impact of ``mm`` at ``config``, 1 m/s
+    (:func:`~rmin_pin.impact.scenario.mechanism_run.simulate_mechanism_impact`: the
+    mechanism's tree plant and controller on the IFMD; the scenario's defaults, as the
+    report's impact campaign; ``quick``: 50 ms after the impact instead of 150 ms)."""
+    scenario = MechanismImpactScenario(
+        mechanism=mm.mechanism, config=config, body="head", speed=1.0,
+        held=_HELD.get(mm.name),
+    )
+    if quick:
+        scenario = replace(scenario, t_after=0.05)
+    return float(simulate_mechanism_impact(scenario, mm).peak_force)
+
+
+def contact_rows(mm: MechanismModel, name: str, quick: bool = False) -> dict[str, ContactRow]:
+    """:func:`contact_row` and :func:`head_impact` at each of :data:`CONFIGS`."""
+    return {
+        c: replace(contact_row(mm, name, c), head_peak=head_impact(mm, c, quick))
+        for c in CONFIGS
+    }
 
 
 def workspace_border(ws: MechanismWorkspace) -> dict[CellStatus, int]:
@@ -184,7 +213,7 @@ def beyond_section(out: Path, settings: ReportSettings) -> Section:
         assert mm.home_equilibrium is not None
         ws = mechanism_workspace(mm, mm.home_equilibrium, h, 0.0, TORQUE_LIMIT)
         areas[name] = (ws.unlimited_area, ws.area)
-        rows[name] = contact_rows(mm, name)
+        rows[name] = contact_rows(mm, name, settings.quick)
         if name == "rmin_torsion":
             fig = "beyond_rmin_torsion_workspace.png"
             plt.close(plot_mechanism_workspace(ws, _LABEL[name], out / fig))
@@ -193,19 +222,27 @@ def beyond_section(out: Path, settings: ReportSettings) -> Section:
     tab = [
         "| mechanism | area, no limit [m²] | area, \\|τ\\| ≤ 23.9 N m [m²] "
         "| Co: kr, distal arm [N/m] | Co: m_eff, distal arm [kg] | Cp: kr at P [N/m] "
-        "| Cp: m_eff at P [kg] | Co: head, Annex A [N] | Cp: head, Annex A [N] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| Cp: m_eff at P [kg] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    forces = [
+        "| mechanism | Co: head, simulated [N] | Cp: head, simulated [N] "
+        "| Co: head, Annex A [N] | Cp: head, Annex A [N] |",
+        "|---|---|---|---|---|",
     ]
     ratios = [
         "| mechanism / five-bar | area | kr Co | m_eff Co | kr Cp | m_eff Cp "
-        "| head Annex A Co | head Annex A Cp |",
-        "|---|---|---|---|---|---|---|---|",
+        "| head Co (simulated) | head Cp (simulated) | head Co (Annex A) | head Cp (Annex A) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name in COMPARED:
         co, cp = rows[name]["Co"], rows[name]["Cp"]
         tab.append(
             f"| {_LABEL[name]} | {areas[name][0]:.4f} | {areas[name][1]:.4f} | "
-            f"{co.kr:.0f} | {co.m_eff:.3f} | {cp.kr:.0f} | {cp.m_eff:.3f} | "
+            f"{co.kr:.0f} | {co.m_eff:.3f} | {cp.kr:.0f} | {cp.m_eff:.3f} |"
+        )
+        forces.append(
+            f"| {_LABEL[name]} | {cell(co.head_peak, '.0f')} | {cell(cp.head_peak, '.0f')} | "
             f"{co.annex_a_head:.0f} | {cp.annex_a_head:.0f} |"
         )
         if name != ref:
@@ -214,6 +251,8 @@ def beyond_section(out: Path, settings: ReportSettings) -> Section:
                 f"| {_LABEL[name]} | {areas[name][1] / areas[ref][1]:.3f} | "
                 f"{co.kr / r['Co'].kr:.3f} | {co.m_eff / r['Co'].m_eff:.3f} | "
                 f"{cp.kr / r['Cp'].kr:.3f} | {cp.m_eff / r['Cp'].m_eff:.3f} | "
+                f"{cell(co.head_peak / r['Co'].head_peak, '.3f')} | "
+                f"{cell(cp.head_peak / r['Cp'].head_peak, '.3f')} | "
                 f"{co.annex_a_head / r['Co'].annex_a_head:.3f} | "
                 f"{cp.annex_a_head / r['Cp'].annex_a_head:.3f} |"
             )
@@ -238,10 +277,19 @@ two cores equal on the same grid.
 
 {chr(10).join(tab)}
 
+**Head impacts at 1 m/s** on the simulated IFMD (Sec. 5.1.2; the head's settings of
+Table 3): simulated with each mechanism's own tree plant, capsules and computed-torque
+controller (`simulate_mechanism_impact`, the approach along θe to the configuration's
+pose, the IFMD along θc, {"50" if settings.quick else "150"} ms after the impact), beside
+Annex A's prediction from m_eff alone (a rigid robot mass on the head's spring, no foam,
+no compliance behind the contact).
+
+{chr(10).join(forces)}
+
 {chr(10).join(ratios)}
 
 {_reading(areas, rows)}
-{_impact_note()}"""
+"""
     return Section("Beyond the paper", md, tuple(figures))
 
 
@@ -261,7 +309,28 @@ def _reading(areas: dict[str, tuple[float, float]], rows) -> str:
         f"the torsion-spring variant is {mass} ({t['Cp'].m_eff:.3f} kg) and {stiff} "
         f"({t['Cp'].kr:.0f} N/m) (the controller's Kp of Eq. 24 grows with the reduced "
         f"inertia)."
+    ) + _forces_in_words(t, r, f)
+
+
+def _forces_in_words(t, r, f) -> str:
+    """The simulated head forces against each other and against Annex A."""
+    if not all(math.isfinite(x[c].head_peak) for x in (t, r, f) for c in CONFIGS):
+        return ""
+    over = [n for n, x in (("R-Min with torsion springs", t), ("R-Min", r))
+            if x["Co"].annex_a_head > 1.5 * x["Co"].head_peak]
+    text = (
+        f" Simulated, the head sees {t['Co'].head_peak:.0f} N at Co from R-Min with torsion "
+        f"springs, {r['Co'].head_peak:.0f} N from R-Min and {f['Co'].head_peak:.0f} N from "
+        f"the five-bar; at Cp {t['Cp'].head_peak:.0f}, {r['Cp'].head_peak:.0f} and "
+        f"{f['Cp'].head_peak:.0f} N."
     )
+    if over:
+        text += (
+            f" On the distal arm Annex A over-predicts {' and '.join(over)} by more than "
+            "half again: it takes the robot as a rigid mass m_eff and ignores the soft "
+            "passive joint (kr) behind the contact, which the simulation has."
+        )
+    return text
 
 
 def _than(v: float, rmin: float, fivebar: float, less: str, more: str) -> str:
@@ -271,12 +340,3 @@ def _than(v: float, rmin: float, fivebar: float, less: str, more: str) -> str:
     if v > max(rmin, fivebar):
         return f"{more} than both R-Min and the five-bar"
     return f"between R-Min and the five-bar ({less} than {'R-Min' if v < rmin else 'the five-bar'})"
-
-
-def _impact_note() -> str:
-    return """
-**Simulated head impacts** (the tree plant and controller of each mechanism, at Co and Cp,
-1 m/s): not in this section yet — the impact pipeline for any mechanism had not landed on
-`main` when the section was written; the Annex A columns above are the prediction from
-m_eff alone (a rigid robot mass, no foam).
-"""
