@@ -104,3 +104,22 @@ def test_the_page_runs_and_its_numbers_hold(page_run):
     head = c.transient["ifmd"]
     mu = 1.0 / (1.0 / head.region.effective_mass + 1.0 / c.m_eff)
     assert head.peak_force == pytest.approx(c.speed * np.sqrt(mu * head.region.spring_constant))
+
+
+def test_the_page_s_impact_is_of_the_edited_folder(page_run):
+    """The impact of the page hits the edited configuration of the edited folder: the
+    record's mechanism is the folder's (same content hash, the new point and limit), the
+    first touch is on the link the point belongs to, and the contact speed is the
+    approach speed's component along the IFMD axis."""
+    import json
+    import math
+
+    cwd, _, s = page_run
+    m, hit, cfg = s["m"], s["hit"], s["cfg"]
+    data = json.loads((cwd / "i3.json").read_text())
+    assert data["mechanism"]["hash"] == m.mechanism_hash
+    assert "M1" in data["mechanism"]["yaml"] and "elbow_down" in data["mechanism"]["yaml"]
+    assert hit.placement.first_link == "distal_1"
+    along = cfg.speed * math.cos(cfg.theta_e - cfg.theta_c)
+    assert hit.contact_speed == pytest.approx(along, rel=0.05)
+    assert 0 < hit.peak_force < 1e4 and math.isfinite(hit.peak_force)
