@@ -23,6 +23,7 @@ from rmin_pin.impact.scenario.mechanism_run import (
     MechanismImpactScenario,
     simulate_mechanism_impact,
 )
+from rmin_pin.impact.studies.pool import orphan_safe_pool
 from rmin_pin.mechanism.builtins import from_design, rmin_torsion, three_rrr
 from rmin_pin.mechanism.configurations import find_configuration
 from rmin_pin.mechanism.description import Mechanism
@@ -162,11 +163,28 @@ _CAUSE = {
 }
 
 
-def _three_rrr_part(out: Path, h: float) -> tuple[str, str]:
-    mm = load_mechanism(three_rrr())
+#: Worker processes of the section (its four mechanisms are independent)
+PROCESSES = 2
+
+
+def _mechanism_part(
+    name: str, h: float, quick: bool
+) -> tuple[MechanismWorkspace, dict[str, ContactRow]]:
+    """One mechanism's map at ``h`` (its own torque limit for the 3-RRR, 23.9 N m for the
+    others) and, for one of :data:`COMPARED`, its rows at Co and Cp (a worker's task)."""
+    if name == "3rrr":
+        mm = load_mechanism(three_rrr())
+        limit = mm.mechanism.motor_torque_limit
+    else:
+        mm = load_mechanism(compared_mechanism(name))
+        limit = TORQUE_LIMIT
     assert mm.home_equilibrium is not None
-    limit = mm.mechanism.motor_torque_limit
     ws = mechanism_workspace(mm, mm.home_equilibrium, h, 0.0, limit)
+    return ws, ({} if name == "3rrr" else contact_rows(mm, name, quick))
+
+
+def _three_rrr_part(out: Path, ws: MechanismWorkspace) -> tuple[str, str]:
+    h, limit = ws.resolution, ws.torque_limit
     fig = "beyond_3rrr_workspace.png"
     plt.close(plot_mechanism_workspace(ws, "3-RRR, φ = 0", out / fig))
     rows = ["| border of the 3-RRR's workspace: outside cell | cells |", "|---|---|"]
@@ -204,20 +222,17 @@ so neither is the map.
 def beyond_section(out: Path, settings: ReportSettings) -> Section:
     """The 3-RRR at φ = 0; R-Min with torsion springs beside R-Min and the five-bar."""
     h = beyond_resolution(settings)
-    md3, fig3 = _three_rrr_part(out, h)
-    areas: dict[str, tuple[float, float]] = {}
-    rows: dict[str, dict[str, ContactRow]] = {}
-    figures = [fig3]
-    for name in COMPARED:
-        mm = load_mechanism(compared_mechanism(name))
-        assert mm.home_equilibrium is not None
-        ws = mechanism_workspace(mm, mm.home_equilibrium, h, 0.0, TORQUE_LIMIT)
-        areas[name] = (ws.unlimited_area, ws.area)
-        rows[name] = contact_rows(mm, name, settings.quick)
-        if name == "rmin_torsion":
-            fig = "beyond_rmin_torsion_workspace.png"
-            plt.close(plot_mechanism_workspace(ws, _LABEL[name], out / fig))
-            figures.append(fig)
+    names = (*COMPARED, "3rrr")  # the longest first
+    with orphan_safe_pool(PROCESSES) as pool:
+        futures = [pool.submit(_mechanism_part, n, h, settings.quick) for n in names]
+        parts = dict(zip(names, (f.result() for f in futures), strict=True))
+    md3, fig3 = _three_rrr_part(out, parts["3rrr"][0])
+    areas = {n: (parts[n][0].unlimited_area, parts[n][0].area) for n in COMPARED}
+    rows = {n: parts[n][1] for n in COMPARED}
+    fig = "beyond_rmin_torsion_workspace.png"
+    plt.close(plot_mechanism_workspace(parts["rmin_torsion"][0], _LABEL["rmin_torsion"],
+                                       out / fig))  # fmt: skip
+    figures = [fig3, fig]
     ref = "fivebar"
     tab = [
         "| mechanism | area, no limit [m²] | area, \\|τ\\| ≤ 23.9 N m [m²] "
