@@ -1,7 +1,7 @@
 """The report's section "Beyond the paper": the mechanism core's numbers for R-Min and
 the five-bar (``from_design``) against the family core's (an independent computation:
 its own model, equilibrium solver, workspace continuation, stiffness and effective mass),
-and the border counts against a plain loop over the cells."""
+the simulated head impact against the family's pipeline."""
 
 from __future__ import annotations
 
@@ -10,14 +10,13 @@ import pytest
 
 from rmin_pin.core.loading import load
 from rmin_pin.mechanism.loading import load_mechanism
-from rmin_pin.mechanism.workspace import CellStatus, mechanism_workspace
+from rmin_pin.mechanism.workspace import mechanism_workspace
 from rmin_pin.report.builder import ReportSettings
 from rmin_pin.report.sections.s80_beyond import (
     TORQUE_LIMIT,
     beyond_resolution,
     compared_mechanism,
     contact_row,
-    workspace_border,
 )
 from rmin_pin.safety.assessment import assess_configuration
 from rmin_pin.statics.workspace import compute_workspace
@@ -84,22 +83,3 @@ def test_head_impact_equals_the_family_pipeline():
     family = simulate_impact(replace(ImpactScenario(robot="rmin", config="Co"), t_after=0.05))
     # 2e-5: the two pipelines' motor references interpolate differently (3e-6 measured)
     assert head_impact(mm, "Co", quick=True) == pytest.approx(family.peak_force, rel=2e-5)
-
-
-def test_workspace_border_against_a_loop_over_the_cells():
-    mm = load_mechanism("3rrr")
-    ws = mechanism_workspace(mm, mm.home_equilibrium, 0.02, 0.0, 3.0)
-    nz, nx = ws.status.shape
-    counts: dict[int, int] = {}
-    for i in range(-1, nz + 1):
-        for j in range(-1, nx + 1):
-            inside = 0 <= i < nz and 0 <= j < nx
-            s = int(ws.status[i, j]) if inside else int(CellStatus.NO_SOLUTION)
-            if s == CellStatus.OK:
-                continue
-            nbs = [(i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)]
-            if any(0 <= a < nz and 0 <= b < nx and ws.status[a, b] == CellStatus.OK
-                   for a, b in nbs):
-                counts[s] = counts.get(s, 0) + 1
-    assert {int(k): v for k, v in workspace_border(ws).items()} == counts
-    assert counts[CellStatus.TORQUE] > 0 and counts[CellStatus.NO_SOLUTION] > 0

@@ -33,7 +33,12 @@ from rmin_pin.mechanism.workspace import CellStatus, MechanismWorkspace, mechani
 from rmin_pin.report.builder import ReportSettings, Section, cell, section
 from rmin_pin.robots.registry import robot_parameters
 from rmin_pin.safety.mechanism_contact import assess_mechanism_contact, configuration_equilibrium
-from rmin_pin.viz.plots_mechanism import plot_mechanism_workspace
+from rmin_pin.viz.plots_mechanism import (
+    BORDER_CAUSES,
+    border_segments,
+    plot_mechanism_singularities,
+    plot_mechanism_workspace,
+)
 
 __all__ = [
     "COMPARED",
@@ -42,7 +47,6 @@ __all__ = [
     "compared_mechanism",
     "contact_row",
     "contact_rows",
-    "workspace_border",
 ]
 
 #: The mechanisms of the comparison, R-Min with torsion springs first, the five-bar last
@@ -136,33 +140,6 @@ def contact_rows(mm: MechanismModel, name: str, quick: bool = False) -> dict[str
     }
 
 
-def workspace_border(ws: MechanismWorkspace) -> dict[CellStatus, int]:
-    """What bounds the workspace: for each cause, the number of cells outside it that
-    touch a workspace cell (4-neighbours; the grid's edge counts as NO_SOLUTION)."""
-    ok = ws.status == CellStatus.OK
-    padded = np.pad(ws.status, 1, constant_values=int(CellStatus.NO_SOLUTION))
-    okp = np.pad(ok, 1)
-    touch = np.zeros_like(okp)
-    for axis, shift in ((0, 1), (0, -1), (1, 1), (1, -1)):
-        touch |= np.roll(okp, shift, axis=axis)
-    border = touch & ~okp
-    return {
-        CellStatus(s): int(np.count_nonzero(border & (padded == s)))
-        for s in CellStatus
-        if s != CellStatus.OK and np.any(border & (padded == s))
-    }
-
-
-_CAUSE = {
-    CellStatus.TORQUE: "a motor torque above the limit",
-    CellStatus.NO_SOLUTION: "no equilibrium: out of reach (a leg stretched, type 1)",
-    CellStatus.WORKING_MODE: "the working mode left",
-    CellStatus.UNSTABLE: "unstable",
-    CellStatus.SINGULAR: "singular (type 1, 2 or constraint)",
-    CellStatus.UNVISITED: "not reached by continuation",
-}
-
-
 #: Worker processes of the section (its four mechanisms are independent)
 PROCESSES = 2
 
@@ -183,14 +160,23 @@ def _mechanism_part(
     return ws, ({} if name == "3rrr" else contact_rows(mm, name, quick))
 
 
-def _three_rrr_part(out: Path, ws: MechanismWorkspace) -> tuple[str, str]:
+def _three_rrr_part(out: Path, ws: MechanismWorkspace) -> tuple[str, tuple[str, str]]:
     h, limit = ws.resolution, ws.torque_limit
-    fig = "beyond_3rrr_workspace.png"
-    plt.close(plot_mechanism_workspace(ws, "3-RRR, φ = 0", out / fig))
-    rows = ["| border of the 3-RRR's workspace: outside cell | cells |", "|---|---|"]
-    rows += [f"| {_CAUSE[s]} | {n} |" for s, n in workspace_border(ws).items()]
+    mm = load_mechanism(three_rrr())
+    figs = ("beyond_3rrr_workspace.png", "beyond_3rrr_singularities.png")
+    plt.close(plot_mechanism_workspace(ws, "3-RRR", out / figs[0], mm))
+    plt.close(plot_mechanism_singularities(ws, "3-RRR", out / figs[1], mm))
+    rows = ["| border of the 3-RRR's workspace: beyond it | length [m] |", "|---|---|"]
+    for cause, edges in border_segments(ws).items():
+        if edges:
+            label = BORDER_CAUSES[cause][0].replace("|", "\\|")
+            rows.append(f"| {label} | {len(edges) * h:.2f} |")
     kinds = {1: "type 1", 2: "type 2", 3: "type 3", 4: "constraint"}
     sing = [kinds.get(int(k), str(k)) for k in ws.singularity[ws.status == CellStatus.SINGULAR]]
+    inside = ws.status == CellStatus.OK
+    assert ws.icn_type1 is not None and ws.icn_type2 is not None  # kept by the map
+    icn1 = float(np.nanmin(np.where(inside, ws.icn_type1, np.nan)))
+    icn2 = float(np.nanmin(np.where(inside, ws.icn_type2, np.nan)))
     md = f"""### The 3-RRR's constant-orientation workspace
 
 The planar 3-RRR of issue 22 (`rmin_pin.load("3rrr")`: base joints on a 0.30 m circle,
@@ -208,14 +194,18 @@ needs no motor torque above {limit:g} N m.
 
 {chr(10).join(rows)}
 
-Singular cells met by the continuation: {len(sing)} ({", ".join(sing) or "none"}). The
-reach (a leg stretched: the inverse model's type-1 fold, where Newton finds no
-equilibrium) bounds the map; the torque limit removes a band along the right-hand side
-(figure `beyond_3rrr_workspace.png`). The base is mirror-symmetric about x = 0 but the
+Borders by what lies beyond them (`rmin_pin.viz.plots_mechanism.border_segments`: cell
+edges between the reachable region and the cause, and between the workspace and the
+torque-limited cells). Singular cells met by the continuation: {len(sing)}
+({", ".join(sing) or "none"}). Inside the workspace the smallest inverse condition
+numbers are {icn1:.3f} for G_AD (type 1) and {icn2:.3f} for G_PD (type 2) (second
+figure: their maps, on a log scale). The reach (a leg stretched: the inverse model's
+type-1 fold, where Newton finds no equilibrium) bounds the map; the torque limit removes
+a band along the right-hand side. The base is mirror-symmetric about x = 0 but the
 working mode is not (every elbow turns the same way, C_i counter-clockwise of A_i → B_i),
 so neither is the map.
 """
-    return md, fig
+    return md, figs
 
 
 @section("beyond")
@@ -230,9 +220,10 @@ def beyond_section(out: Path, settings: ReportSettings) -> Section:
     areas = {n: (parts[n][0].unlimited_area, parts[n][0].area) for n in COMPARED}
     rows = {n: parts[n][1] for n in COMPARED}
     fig = "beyond_rmin_torsion_workspace.png"
+    torsion = load_mechanism(compared_mechanism("rmin_torsion"))
     plt.close(plot_mechanism_workspace(parts["rmin_torsion"][0], _LABEL["rmin_torsion"],
-                                       out / fig))  # fmt: skip
-    figures = [fig3, fig]
+                                       out / fig, torsion))  # fmt: skip
+    figures = [*fig3, fig]
     ref = "fivebar"
     tab = [
         "| mechanism | area, no limit [m²] | area, \\|τ\\| ≤ 23.9 N m [m²] "
