@@ -96,6 +96,8 @@ def test_published_values_are_the_released_file():
 def test_markdown_tables_are_read_back():
     md = "text\n\n| a | b |\n|---|---|\n| 1 | `x` |\n\nmore\n| c |\n|:-:|\n| 2 |\n"
     assert markdown_tables(md) == [[["a", "b"], ["1", "`x`"]], [["c"], ["2"]]]
+    escaped = "| \\|τ\\| ≤ 3 N m | b |\n|---|---|\n| 1 | 2 |\n"  # an escaped pipe stays
+    assert markdown_tables(escaped) == [[["|τ| ≤ 3 N m", "b"], ["1", "2"]]]
 
 
 def test_unknown_section_is_refused(tmp_path):

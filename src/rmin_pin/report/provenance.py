@@ -12,6 +12,7 @@ import csv
 import dataclasses
 import io
 import platform
+import re
 import subprocess
 import sys
 from datetime import datetime, timezone
@@ -72,13 +73,14 @@ def provenance(settings: object, sections: list[str]) -> dict:
 
 
 def markdown_tables(markdown: str) -> list[list[list[str]]]:
-    """The pipe tables of a Markdown text, each as rows of cells (header first)."""
+    """The pipe tables of a Markdown text, each as rows of cells (header first); an
+    escaped pipe ``\\|`` is part of its cell (``|τ|`` in a header)."""
     tables: list[list[list[str]]] = []
     rows: list[list[str]] = []
     for line in [*markdown.splitlines(), ""]:
         s = line.strip()
         if s.startswith("|") and s.endswith("|") and len(s) > 1:
-            cells = [c.strip() for c in s[1:-1].split("|")]
+            cells = [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", s[1:-1])]
             if not all(set(c) <= set("-: ") and c for c in cells):  # not the separator
                 rows.append(cells)
         elif rows:
