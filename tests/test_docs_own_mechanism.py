@@ -45,23 +45,34 @@ def _subset(shown, actual, where: str) -> None:
         assert shown == actual, where
 
 
-@pytest.fixture(scope="module")
-def page_run(tmp_path_factory):
-    cwd = tmp_path_factory.mktemp("own")
-    for line in _blocks("bash")[0].splitlines():
+def _run_shell(block: str, cwd: Path) -> None:
+    for line in block.splitlines():
         if line.strip():
             argv = shlex.split(line)
             assert argv[0] == "rmin-pin"
             run = subprocess.run([sys.executable, "-m", "rmin_pin.cli", *argv[1:]], cwd=cwd,
                                  capture_output=True, text=True, timeout=300)
-            assert run.returncode == 0, run.stderr[-2000:]
-    written = yaml.safe_load((cwd / "m3" / "3rrr.yaml").read_text())
+            assert run.returncode == 0, (line, run.stderr[-2000:])
+
+
+@pytest.fixture(scope="module")
+def page_run(tmp_path_factory):
+    """Every ``bash`` and ``python`` block of the page, in the page's order."""
+    cwd = tmp_path_factory.mktemp("own")
+    blocks = re.findall(r"```(bash|python)\n(.*?)```", PAGE.read_text(), re.S)
+    assert [lang for lang, _ in blocks].count("bash") == 2
     scope: dict = {}
+    written = None
     here = os.getcwd()
     os.chdir(cwd)
     try:
-        for k, code in enumerate(_blocks("python")):
-            exec(compile(code, f"docs/own-mechanism.md[python {k}]", "exec"), scope)  # noqa: S102
+        for k, (lang, code) in enumerate(blocks):
+            if lang == "bash":
+                _run_shell(code, cwd)
+            else:
+                if written is None:  # the folder as the command wrote it, before the edit
+                    written = yaml.safe_load((cwd / "m3" / "3rrr.yaml").read_text())
+                exec(compile(code, f"docs/own-mechanism.md[{k}]", "exec"), scope)  # noqa: S102
     finally:
         os.chdir(here)
     return cwd, written, scope
@@ -123,3 +134,8 @@ def test_the_page_s_impact_is_of_the_edited_folder(page_run):
     along = cfg.speed * math.cos(cfg.theta_e - cfg.theta_c)
     assert hit.contact_speed == pytest.approx(along, rel=0.05)
     assert 0 < hit.peak_force < 1e4 and math.isfinite(hit.peak_force)
+    # the command line's impact of the same configuration, and its replay page
+    cli = json.loads((cwd / "it3" / "impact.json").read_text())
+    assert cli["mechanism"]["hash"] == m.mechanism_hash
+    assert cli["peak_force_N"] == pytest.approx(hit.peak_force, rel=1e-9)
+    assert (cwd / "it3" / "replay.html").stat().st_size > 1000
