@@ -47,6 +47,7 @@ __all__ = [
     "compared_mechanism",
     "contact_row",
     "contact_rows",
+    "head_impact",
 ]
 
 #: The mechanisms of the comparison, R-Min with torsion springs first, the five-bar last
@@ -279,7 +280,9 @@ setting (Table 3) at 1 m/s (`assess_mechanism_contact`, the configurations carri
 mechanism). The largest motor torque at these configurations is {cell(tau, ".1f")} N m.
 The family core computes R-Min's and the five-bar's areas, kr, m_eff and Annex A forces on
 its own (sections "workspace" and "stiffness"): `tests/test_report_beyond.py` holds the
-two cores equal on the same grid.
+two cores equal on the same grid. This section's grid is twice the report's
+({settings.workspace_resolution * 1e3:g} mm in the section "workspace"): the mechanism
+core solves each cell in Python, and the section keeps to its share of the report's time.
 
 {chr(10).join(tab)}
 
