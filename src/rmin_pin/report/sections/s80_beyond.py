@@ -280,9 +280,10 @@ setting (Table 3) at 1 m/s (`assess_mechanism_contact`, the configurations carri
 mechanism). The largest motor torque at these configurations is {cell(tau, ".1f")} N m.
 The family core computes R-Min's and the five-bar's areas, kr, m_eff and Annex A forces on
 its own (sections "workspace" and "stiffness"): `tests/test_report_beyond.py` holds the
-two cores equal on the same grid. This section's grid is twice the report's
-({settings.workspace_resolution * 1e3:g} mm in the section "workspace"): the mechanism
-core solves each cell in Python, and the section keeps to its share of the report's time.
+two cores equal on the same grid. This section's grid is {h * 1e3:g} mm, the section
+"workspace"'s {settings.workspace_resolution * 1e3:g} mm (at the report's defaults twice as
+coarse: the mechanism core solves each cell in Python, and the section keeps to its share
+of the report's time).
 
 {chr(10).join(tab)}
 
