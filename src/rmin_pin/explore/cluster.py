@@ -1,14 +1,9 @@
 """Evaluations as Dask tasks: a local cluster by default, any Dask scheduler otherwise.
 
-:func:`dask_client` gives a :class:`distributed.Client`:
-
-* with a scheduler address (argument, or Dask's ``scheduler-address`` setting, i.e.
-  the environment variable ``DASK_SCHEDULER_ADDRESS``), a client of that cluster,
-  with Dask's security settings (TLS: ``tls://`` addresses and the
-  ``distributed.comm.tls`` configuration, or an explicit
-  :class:`distributed.Security`);
-* without one, a :class:`distributed.LocalCluster` of worker *processes* (one thread
-  each) whose scheduler, workers, nannies and dashboard listen on 127.0.0.1 only.
+The client comes from :func:`rmin_pin.executor.dask_client` (the one helper of the
+package's parallel jobs, :mod:`rmin_pin.executor`): with a scheduler address (argument,
+or ``DASK_SCHEDULER_ADDRESS``) a client of that cluster, else a
+:class:`distributed.LocalCluster` of worker processes listening on 127.0.0.1 only.
 
 :func:`evaluate_on` submits one task per design (the task receives the design and the
 settings, never a robot), stores each record in the :class:`ResultTable` as soon as
@@ -18,106 +13,43 @@ scheduler and workers on several machines.
 
 from __future__ import annotations
 
-import contextlib
-import logging
-import os
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
 
 from rmin_pin.errors import extra
 from rmin_pin.explore.evaluation import evaluate_design
-from rmin_pin.explore.settings import EvaluationSettings
 from rmin_pin.explore.table import ResultTable
 from rmin_pin.robots.parameters import RobotParameters
 
-__all__ = ["LOCALHOST", "scheduler_address", "dask_client", "evaluate_on", "task_key"]
-
-LOCALHOST = "127.0.0.1"
+__all__ = ["evaluate_on", "task_key", "Identified"]
 
 
-def scheduler_address(scheduler: str | None = None) -> str | None:
-    """``scheduler``, else Dask's ``scheduler-address`` setting (``DASK_SCHEDULER_ADDRESS``)."""
-    if scheduler:
-        return scheduler
-    with extra("study"):
-        import dask
+class Identified(Protocol):
+    """What a task receives: a design (family or mechanism) with its content hash."""
 
-    return dask.config.get("scheduler-address", None) or None
+    @property
+    def design_hash(self) -> str: ...
 
 
-@contextlib.contextmanager
-def dask_client(
-    scheduler: str | None = None,
-    *,
-    n_workers: int | None = None,
-    security=None,
-    silence_logs: int = logging.WARNING,
-) -> Iterator:
-    """A Dask client for a design study, closed (with its local cluster) on exit.
-
-    Parameters
-    ----------
-    scheduler : str, optional
-        ``tcp://HOST:8786`` or ``tls://HOST:8786``; default Dask's
-        ``scheduler-address`` setting, else a local cluster.
-    n_workers : int, optional
-        Workers of the local cluster (default: the number of cores).
-    security : distributed.Security, optional
-        TLS settings; default those of Dask's configuration.
-    silence_logs : int
-        Log level of the local cluster's processes.
-    """
-    with extra("study"):
-        from distributed import Client, LocalCluster
-
-    address = scheduler_address(scheduler)
-    if address:
-        kw = {} if security is None else {"security": security}
-        client = Client(address, **kw)
-        try:
-            yield client
-        finally:
-            client.close()
-        return
-    from rmin_pin.impact.studies.pool import check_processes
-
-    if n_workers is None:
-        n_workers = os.cpu_count() or 1
-    check_processes(n_workers, "n_workers")  # 0 or -2 is no "all cores", nor a hang
-    cluster = LocalCluster(
-        n_workers=n_workers,
-        threads_per_worker=1,
-        processes=True,
-        host=LOCALHOST,
-        dashboard_address=f"{LOCALHOST}:0",
-        worker_dashboard_address=f"{LOCALHOST}:0",
-        silence_logs=silence_logs,
-        **({} if security is None else {"security": security}),
-    )
-    try:
-        client = Client(cluster)
-        try:
-            yield client
-        finally:
-            client.close()
-    finally:
-        cluster.close()
-
-
-def task_key(design: RobotParameters, settings: EvaluationSettings) -> str:
+def task_key(design: Identified, settings: Any) -> str:
     """Dask key of a design's evaluation: the same design and settings, the same key."""
     return f"rmin-evaluate-{settings.settings_hash}-{design.design_hash}"
 
 
 def evaluate_on(
     client,
-    designs: Sequence[RobotParameters],
+    designs: Sequence[RobotParameters] | Sequence[Identified],
     table: ResultTable,
     progress: bool = True,
     label: str = "explore",
+    task: Callable[[Any, Any], dict] = evaluate_design,
 ) -> list[dict]:
-    """Evaluate the designs without a record in ``table`` as Dask tasks.
+    """Evaluate the designs without a record in ``table`` as Dask tasks (``task(design,
+    settings)``: :func:`~rmin_pin.explore.evaluation.evaluate_design` for the R-Min
+    family, :func:`~rmin_pin.explore.mechanism_evaluation.evaluate_mechanism_design`
+    for any mechanism).
 
     Each record is stored as soon as its task ends; the table files are rewritten at
     most every 2 s and at the end. Returns the records of ``designs`` in order.
@@ -134,7 +66,7 @@ def evaluate_on(
     todo = {d.design_hash: d for d in designs if d.design_hash not in table}
     settings = table.settings
     futures = [
-        client.submit(evaluate_design, d, settings, key=task_key(d, settings), pure=False)
+        client.submit(task, d, settings, key=task_key(d, settings), pure=False)
         for d in todo.values()
     ]
     total, done = len({d.design_hash for d in designs}), len(designs) - len(todo)
