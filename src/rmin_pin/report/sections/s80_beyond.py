@@ -19,11 +19,11 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
+from rmin_pin.executor import open_executor
 from rmin_pin.impact.scenario.mechanism_run import (
     MechanismImpactScenario,
     simulate_mechanism_impact,
 )
-from rmin_pin.impact.studies.pool import orphan_safe_pool
 from rmin_pin.mechanism.builtins import from_design, rmin_torsion, three_rrr
 from rmin_pin.mechanism.configurations import find_configuration
 from rmin_pin.mechanism.description import Mechanism
@@ -146,10 +146,12 @@ PROCESSES = 2
 
 
 def _mechanism_part(
-    name: str, h: float, quick: bool
+    task: tuple[str, float, bool],
 ) -> tuple[MechanismWorkspace, dict[str, ContactRow]]:
     """One mechanism's map at ``h`` (its own torque limit for the 3-RRR, 23.9 N m for the
-    others) and, for one of :data:`COMPARED`, its rows at Co and Cp (a worker's task)."""
+    others) and, for one of :data:`COMPARED`, its rows at Co and Cp (a worker's task
+    ``(name, h, quick)``)."""
+    name, h, quick = task
     if name == "3rrr":
         mm = load_mechanism(three_rrr())
         limit = mm.mechanism.motor_torque_limit
@@ -214,9 +216,9 @@ def beyond_section(out: Path, settings: ReportSettings) -> Section:
     """The 3-RRR at φ = 0; R-Min with torsion springs beside R-Min and the five-bar."""
     h = beyond_resolution(settings)
     names = (*COMPARED, "3rrr")  # the longest first
-    with orphan_safe_pool(PROCESSES) as pool:
-        futures = [pool.submit(_mechanism_part, n, h, settings.quick) for n in names]
-        parts = dict(zip(names, (f.result() for f in futures), strict=True))
+    tasks = [(n, h, settings.quick) for n in names]
+    with open_executor(PROCESSES, local="pool") as ex:
+        parts = {names[i]: r for i, r in ex.map_unordered(_mechanism_part, tasks)}
     md3, fig3 = _three_rrr_part(out, parts["3rrr"][0])
     areas = {n: (parts[n][0].unlimited_area, parts[n][0].area) for n in COMPARED}
     rows = {n: parts[n][1] for n in COMPARED}
