@@ -26,8 +26,10 @@ def test_report_tiny_produces_every_listed_figure(tmp_path):
     missing = [f for f in figures if not (out / f).is_file()]
     assert not missing, f"figures listed but not written: {missing}"
     names = re.findall(r"section `(\w+)` computed", index)
-    for name in ("statics", "workspace", "dynamics", "control", "stiffness", "impact", "design"):
+    for name in ("statics", "workspace", "dynamics", "control", "stiffness", "impact", "design",
+                 "beyond"):
         assert f"section `{name}`" in index
+    assert "## Beyond the paper" in index and "beyond_3rrr_workspace.png" in figures
     # every Markdown table is also a CSV file with the same cells
     import csv
     import json
@@ -94,6 +96,8 @@ def test_published_values_are_the_released_file():
 def test_markdown_tables_are_read_back():
     md = "text\n\n| a | b |\n|---|---|\n| 1 | `x` |\n\nmore\n| c |\n|:-:|\n| 2 |\n"
     assert markdown_tables(md) == [[["a", "b"], ["1", "`x`"]], [["c"], ["2"]]]
+    escaped = "| \\|τ\\| ≤ 3 N m | b |\n|---|---|\n| 1 | 2 |\n"  # an escaped pipe stays
+    assert markdown_tables(escaped) == [[["|τ| ≤ 3 N m", "b"], ["1", "2"]]]
 
 
 def test_unknown_section_is_refused(tmp_path):
