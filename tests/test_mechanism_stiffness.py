@@ -216,6 +216,24 @@ def test_contact_stiffness_against_the_deflected_equilibrium(name, config, point
         assert st.rotational == pytest.approx(1.0 / C[2, 2], rel=1e-7)
 
 
+def test_the_pose_stiffness_exists_only_where_the_body_has_three_freedoms():
+    """The platform of the 3-RRR moves in x, z and phi: K3 C3 = I. A distal link turns
+    and moves with its own leg's two joints only, so its pose compliance has rank 2 (the
+    finite differences of the deflected equilibrium above give the same rank) and no K3."""
+    mm, eq = _at("3rrr", None)
+    Kp = mechanism_controller_stiffness(mm, eq, proportional_gain())
+    platform = mechanism_contact_stiffness(mm, eq, Kp, "platform")
+    K3 = platform.pose_matrix
+    assert K3 is not None
+    assert np.allclose(K3 @ platform.pose_compliance, np.eye(3), atol=1e-9)
+    mm, eq = _at("3rrr", "distal_normal")
+    Kp = mechanism_controller_stiffness(mm, eq, proportional_gain())
+    distal = mechanism_contact_stiffness(mm, eq, Kp, "distal_1@0.1")
+    C3 = distal.pose_compliance
+    assert C3 is not None and np.linalg.matrix_rank(C3, tol=1e-9 * np.abs(C3).max()) == 2
+    assert distal.pose_matrix is None
+
+
 def test_a_joint_on_its_stop_stays_locked_in_the_impact():
     import dataclasses
 

@@ -84,8 +84,19 @@ class MechanismStiffness:
 
     @property
     def pose_matrix(self) -> np.ndarray | None:
-        """``K3`` = the inverse of the pose compliance (3 x 3) [N/m, N, N m/rad]."""
-        return None if self.pose_compliance is None else np.linalg.inv(self.pose_compliance)
+        """``K3`` = the inverse of the pose compliance (3 x 3) [N/m, N, N m/rad].
+
+        None when there is no pose output, or when the pose compliance is singular: the
+        body carrying the point moves with fewer than three freedoms (a distal link of a
+        3-RRR turns and moves only with its own leg's two joints), so one combination of
+        force and moment meets an infinite stiffness and K3 does not exist."""
+        C3 = self.pose_compliance
+        if C3 is None:
+            return None
+        w = np.linalg.eigvalsh(0.5 * (C3 + C3.T))
+        if w[0] <= _SINGULAR * max(w[-1], 0.0):
+            return None
+        return np.linalg.inv(C3)
 
     def principal(self) -> tuple[np.ndarray, np.ndarray]:
         """Principal stiffnesses (ascending) [N/m] and their unit directions (columns)."""
