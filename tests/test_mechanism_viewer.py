@@ -381,3 +381,14 @@ def test_a_stop_is_drawn_as_the_sector_its_child_may_sweep():
         along = M.rotation[[0, 2], 0]  # link 13's x axis, on the stop
         np.testing.assert_allclose(xz(mid) - M.translation[[0, 2]], 0.5 * 0.045 * along,
                                    atol=1e-6)  # fmt: skip
+
+
+def test_a_hard_3rrr_impact_replays_despite_the_plants_closure_drift(tmp_path, capsys):
+    """The 3-RRR hit on its distal link at 1 m/s (~356 N): the tree plant's Baumgarte
+    drift reaches ~1e-6 m during the contact, well inside the replay's tolerance, and the
+    CLI plays what the CLI wrote."""
+    out = tmp_path / "i3"
+    assert cli_main(["impact", "--robot", "3rrr", "--config", "distal_normal", "--speed", "1.0",
+                     "--out", str(out)]) == 0  # fmt: skip
+    assert cli_main(["view", "--replay", str(out / "impact.npz"), "--no-wait"]) == 0
+    capsys.readouterr()

@@ -262,6 +262,11 @@ def replay_robot(replay: Replay) -> Robot | MechanismModel:
 #: largest gap between a saved tree configuration and the closure of its qg (Eq. 1)
 CLOSURE_TOL = 1e-6  # [rad], [m]
 _CHECKED_SAMPLES = 200  #: samples of a run whose closure is checked
+#: largest closure gap of a saved mechanism run (Eq. 1) [m]: a mechanism's tree plant
+#: keeps its loops closed by Baumgarte's corrector, whose drift under a hard impact
+#: reaches ~1e-6 m (3-RRR distal_normal at 1 m/s: 1.02e-6 m); a run of another
+#: mechanism or an edited file is off by millimetres or more
+MECHANISM_CLOSURE_TOL = 1e-4
 
 
 def _check_closures(robot: Robot, replay: Replay) -> None:
@@ -370,7 +375,7 @@ def _mechanism_frames(mm, replay: Replay, speed: float, fps: float, max_frames: 
     for i in np.unique(np.linspace(0, n - 1, min(n, _CHECKED_SAMPLES)).astype(int)):
         mm.kinematics(q[i])
         gap = float(np.abs(mm.closure(q[i])[0]).max(initial=0.0))
-        if not gap <= CLOSURE_TOL:
+        if not gap <= MECHANISM_CLOSURE_TOL:
             raise ReplayFileError(
                 f"{replay.source}: q at t = {replay.t[i]:.6g} s leaves the loops open by "
                 f"{gap:.3g} m (Eq. 1): not a run of {mm.name}"
