@@ -27,7 +27,7 @@ def _refuse_family_options(args: argparse.Namespace) -> None:
 def run_mechanism_explore(args: argparse.Namespace) -> int:
     """The grid of ``--vary`` over the generator ``--robot``, the ``--baseline`` rows,
     the table, ``pareto.csv``/``pareto.png`` and ``ratios.csv``; a JSON summary."""
-    from rmin_pin.cli.explore import _axis_count, _security
+    from rmin_pin.cli._study_args import dask_security, vary_axis_count
     from rmin_pin.explore.mechanism_sweep import default_objectives, explore_mechanism
 
     _refuse_family_options(args)
@@ -40,7 +40,7 @@ def run_mechanism_explore(args: argparse.Namespace) -> int:
     if args.search:
         check_designs(args.trials, args.force, f"--trials {args.trials}")
     else:
-        check_designs(math.prod(map(_axis_count, args.vary)), args.force, "--vary")
+        check_designs(math.prod(map(vary_axis_count, args.vary)), args.force, "--vary")
     metrics = args.metrics or "workspace,safety"
     bodies = tuple(b.strip() for b in args.bodies.split(",") if b.strip())
     if args.search:
@@ -49,7 +49,7 @@ def run_mechanism_explore(args: argparse.Namespace) -> int:
         args.robot, args.vary, metrics, args.out, keys=mechanism_keys_from_args(args),
         baselines=args.baseline,
         resolution=args.resolution, speed=args.speed, bodies=bodies,
-        scheduler=args.scheduler, n_workers=args.workers, security=_security(args),
+        scheduler=args.scheduler, n_workers=args.workers, security=dask_security(args),
         progress=not args.no_progress,
     )  # fmt: skip
     df, out = study.table, Path(args.out)
@@ -90,7 +90,7 @@ _SUMMARY = ("workspace.area_m2", "safety.kr_max_N_per_m", "safety.m_eff_max_kg",
 
 def _search(args: argparse.Namespace, metrics: str, bodies: tuple[str, ...]) -> int:
     """``--search``: NSGA-II over the ``--vary`` ranges (KEY=LOW:HIGH)."""
-    from rmin_pin.cli.explore import _security
+    from rmin_pin.cli._study_args import dask_security
     from rmin_pin.explore.mechanism_search import search_mechanism
 
     result = search_mechanism(
@@ -98,7 +98,7 @@ def _search(args: argparse.Namespace, metrics: str, bodies: tuple[str, ...]) -> 
         n_trials=args.trials, population=args.population, seed=args.seed,
         keys=mechanism_keys_from_args(args), baselines=args.baseline,
         resolution=args.resolution, speed=args.speed, bodies=bodies,
-        scheduler=args.scheduler, n_workers=args.workers, security=_security(args),
+        scheduler=args.scheduler, n_workers=args.workers, security=dask_security(args),
         progress=not args.no_progress,
     )  # fmt: skip
     out = Path(args.out)

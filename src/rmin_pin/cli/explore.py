@@ -13,7 +13,8 @@ from rmin_pin.cli._budget import workers as _workers
 from rmin_pin.cli._design_args import add_design_arguments, design_from_args
 from rmin_pin.cli._figure_args import add_figure_arguments
 from rmin_pin.cli._mechanism_args import MECHANISM_NAMES, add_mechanism_arguments
-from rmin_pin.errors import InputError, extra
+from rmin_pin.cli._study_args import dask_security, vary_axis_count
+from rmin_pin.errors import InputError
 from rmin_pin.executor import MAX_PROCESSES
 
 
@@ -86,38 +87,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _security(args: argparse.Namespace):
-    files = {"--tls-ca-file": args.tls_ca_file, "--tls-cert": args.tls_cert,
-             "--tls-key": args.tls_key}  # fmt: skip
-    if not any(files.values()):
-        return None
-    for option, name in files.items():
-        if name is not None and not Path(name).is_file():
-            raise InputError(f"{option} {name}: no such file")
-    if not (args.scheduler or "").startswith("tls://"):
-        raise InputError("--tls-ca-file, --tls-cert and --tls-key need --scheduler tls://HOST:PORT")
-    with extra("study"):
-        from distributed import Security
-
-    return Security(
-        tls_ca_file=args.tls_ca_file,
-        tls_client_cert=args.tls_cert,
-        tls_client_key=args.tls_key,
-        require_encryption=True,
-    )
-
-
-def _axis_count(text: str) -> float:
-    """Values of a ``--vary`` axis, from its text alone (``KEY=A:B:COUNT`` or a list)."""
-    raw = text.partition("=")[2]
-    if ":" in raw:
-        try:
-            return float(raw.split(":")[-1])
-        except ValueError:
-            return 1.0  # malformed: parse_vary names it
-    return float(len([v for v in raw.split(",") if v.strip()]))
-
-
 def _check_work(args: argparse.Namespace, base) -> None:
     """Refuse, before any record is written, a study above the bounds of
     :mod:`rmin_pin.cli._budget` (the workspace cells of every design, the steps of an
@@ -138,7 +107,7 @@ def _check_work(args: argparse.Namespace, base) -> None:
             check_cells([base], args.resolution, args.force, repeat=max(args.trials, 1))
             check_cells(references, args.resolution, args.force)
     elif args.vary:
-        check_designs(math.prod(map(_axis_count, args.vary)), args.force, "--vary")
+        check_designs(math.prod(map(vary_axis_count, args.vary)), args.force, "--vary")
         vary = dict(parse_vary(text, base) for text in args.vary)
         designs = [point.design for point in design_grid(base, vary)]
         if "workspace" in metrics:
@@ -171,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
         references=args.references,
         scheduler=args.scheduler,
         n_workers=args.workers,
-        security=_security(args),
+        security=dask_security(args),
         progress=not args.no_progress,
     )
     if args.search:
