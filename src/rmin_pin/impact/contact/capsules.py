@@ -26,7 +26,7 @@ import numpy as np
 from rmin_pin.core.robot import Robot
 from rmin_pin.impact.contact.foam import Face, Segments
 
-__all__ = ["LinkGeometry", "LinkCollision", "segment_distance"]
+__all__ = ["LinkGeometry", "LinkCollision", "segment_distance", "face_broad_phase"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,23 @@ def segment_distance(p0, p1, q0, q1) -> float:
         point_seg(p0, q0, q1), point_seg(p1, q0, q1), point_seg(q0, p0, p1), point_seg(q1, p0, p1)
     )
 
+
+
+def face_broad_phase(
+    a: np.ndarray, b: np.ndarray, radius: np.ndarray, face: Face, surface: float
+) -> tuple[np.ndarray, float]:
+    """The capsules (end points ``a``, ``b`` (k x 2), radii) whose top along ``face.n``
+    is above ``surface`` and that overlap the face's strips sideways: their indices and,
+    when none is kept, the gap ``surface - max top`` [m] (0.0 otherwise)."""
+    n = face.n
+    top = np.maximum(a @ n, b @ n) + radius
+    at, bt = a @ face.t, b @ face.t
+    half = 0.5 * face.strip_width
+    lateral = (np.minimum(at, bt) - radius < face.y[-1] + half) & (
+        np.maximum(at, bt) + radius > face.y[0] - half
+    )
+    keep = np.nonzero((top > surface) & lateral)[0]
+    return keep, (float(surface - top.max()) if keep.size == 0 else 0.0)
 
 class LinkGeometry:
     """Closed-form capsules of a robot's leg links (tree coordinates ``q``).
@@ -195,16 +212,9 @@ class LinkGeometry:
         a, b = self.endpoints(pts)
         keep: range | np.ndarray | list[int] = range(len(self.segment_legs))
         if face is not None:
-            n = face.n
-            top = np.maximum(a @ n, b @ n) + self.radius
-            at, bt = a @ face.t, b @ face.t
-            half = 0.5 * face.strip_width
-            lateral = (np.minimum(at, bt) - self.radius < face.y[-1] + half) & (
-                np.maximum(at, bt) + self.radius > face.y[0] - half
-            )
-            keep = np.nonzero((top > surface) & lateral)[0]
+            keep, gap = face_broad_phase(a, b, self.radius, face, surface)
             if keep.size == 0:
-                return None, float(surface - top.max())
+                return None, gap
         sl = [self.segment_legs[k] for k in keep]
         ja = np.array([self.point_jacobian(pts, li, m, S) for li, m in sl])
         jb = np.array([self.point_jacobian(pts, li, m + 1, S) for li, m in sl])

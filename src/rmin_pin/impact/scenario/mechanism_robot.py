@@ -33,7 +33,7 @@ import pinocchio as pin
 
 from rmin_pin.dynamics.constrained import BaumgarteGains, ConstrainedTree
 from rmin_pin.errors import InputError, ModelError
-from rmin_pin.impact.contact.capsules import LinkCollision, segment_distance
+from rmin_pin.impact.contact.capsules import LinkCollision, face_broad_phase, segment_distance
 from rmin_pin.impact.contact.foam import Face, Segments
 from rmin_pin.impact.scenario.plants import TreePlant
 from rmin_pin.mechanism.model import MechanismModel, PointRef
@@ -360,16 +360,9 @@ class MechanismGeometry:
         b = np.array([p for _, (p, _) in pj])
         keep = np.arange(len(pj))
         if face is not None:
-            n = face.n
-            top = np.maximum(a @ n, b @ n) + self.radius
-            at, bt = a @ face.t, b @ face.t
-            half = 0.5 * face.strip_width
-            lateral = (np.minimum(at, bt) - self.radius < face.y[-1] + half) & (
-                np.maximum(at, bt) + self.radius > face.y[0] - half
-            )
-            keep = np.nonzero((top > surface) & lateral)[0]
+            keep, gap = face_broad_phase(a, b, self.radius, face, surface)
             if keep.size == 0:
-                return None, float(surface - top.max())
+                return None, gap
         ja = np.array([pj[k][0][1] @ S for k in keep])
         jb = np.array([pj[k][1][1] @ S for k in keep])
         seg = Segments(a[keep], b[keep], self.radius[keep], ja, jb, ja @ dqg, jb @ dqg,
