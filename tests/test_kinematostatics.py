@@ -306,3 +306,21 @@ def test_bad_input(rmin, fivebar):
         contact_velocity(rmin, "Xx")
     with pytest.raises(rmin_pin.ModelError, match="unknown point"):
         point_velocity(rmin, eq, "O99", [0.0, 1.0])
+
+
+def test_one_inverse_condition_equals_the_batch_bit_for_bit():
+    """The single-matrix path (one LAPACK dgesdd, for kinemato_static) and the stacked
+    numpy SVD of the workspace maps give the same number, zero rows included."""
+    from rmin_pin.statics.kinematostatics import _inverse_condition, inverse_conditions
+
+    rng = np.random.default_rng(7)
+    stack = rng.normal(size=(400, 3, 3)) * rng.uniform(1e-3, 1e3, size=(400, 1, 1))
+    stack[5, 1] = 0.0  # a zero row
+    stack[9] = 0.0  # a zero matrix
+    stack[11, :, 2] = stack[11, :, 0]  # singular
+    for scaling in ("plain", "rows"):
+        batch = inverse_conditions(stack, scaling)
+        one = np.array([_inverse_condition(G, scaling) for G in stack])
+        assert np.array_equal(one, batch), scaling
+    assert _inverse_condition(stack[5], "rows") == 0.0
+    assert _inverse_condition(stack[9], "plain") == 0.0

@@ -223,7 +223,18 @@ class KinematoStatic:
 
 
 def _inverse_condition(G: np.ndarray, scaling: str) -> float:
-    return float(inverse_conditions(G[None], scaling)[0])
+    """:func:`inverse_conditions` of one matrix, by one LAPACK ``dgesdd`` call (the stacked
+    ``numpy.linalg.svd`` costs 3x more on one small matrix; the singular values are
+    the same bits)."""
+    if scaling == "rows":
+        norms = np.sqrt(np.einsum("ij,ij->i", G, G))
+        if not norms.all():
+            return 0.0
+        G = G / norms[:, None]
+    _, s, _, info = lapack.dgesdd(G, compute_uv=0)
+    if info != 0:  # pragma: no cover - LAPACK failure
+        s = np.linalg.svd(G, compute_uv=False)
+    return float(s[-1] / s[0]) if s[0] > 0 else 0.0
 
 
 def inverse_conditions(G: np.ndarray, scaling: str = "plain") -> np.ndarray:
