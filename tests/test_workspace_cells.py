@@ -13,7 +13,13 @@ from rmin_pin import inverse_geometrico_static
 from rmin_pin.statics import continuation
 from rmin_pin.statics.cell import cell_solver
 from rmin_pin.statics.continuation import CELL_FIELDS
-from rmin_pin.statics.kinematostatics import determinant, determinant_python, kinemato_static
+from rmin_pin.statics.kinematostatics import (
+    _kernel,
+    determinant,
+    determinant_python,
+    kernel_basis_python,
+    kinemato_static,
+)
 from rmin_pin.statics.solver import statics_solver
 from rmin_pin.statics.workspace import compute_workspace
 
@@ -83,6 +89,25 @@ def test_compiled_determinant_is_bitwise_the_python_product():
         a, b = determinant(G), determinant_python(G)
         assert np.float64(a).tobytes() == np.float64(b).tobytes()
     assert determinant(np.eye(6)[::-1].copy()) == -1.0
+
+
+@pytest.mark.parametrize("name", ["rmin", "rmin_plus", "fivebar"])
+def test_compiled_kernel_basis_is_bitwise_scipys_gesdd(name):
+    """The compiled oriented kernel of ker(d phi / d qdp) against scipy's dgesdd and the
+    LU sign (kernel_basis_python): the same bits, layout and orientation."""
+    robot, sols = _cells_of(name, step=2)
+    cells = cell_solver(robot)
+    assert cells is not None and len(sols) > 50
+    rng = np.random.default_rng(2)
+    blocks = [s.kkt_matrix.take(cells.jacobian_flat)[:, 2:] for s in sols]
+    blocks += [rng.standard_normal((m, k)) for m, k in ((4, 6), (2, 5), (1, 3)) for _ in range(30)]
+    for Jr in blocks:
+        a, b = _kernel(Jr), kernel_basis_python(Jr)
+        assert a.shape == b.shape and a.strides == b.strides
+        assert a.tobytes() == b.tobytes()
+        if a.size:
+            assert np.linalg.det(np.concatenate((Jr, a.T))) > 0
+            np.testing.assert_allclose(Jr @ a, 0.0, atol=1e-12)
 
 
 @pytest.mark.parametrize("name", ["rmin", "rmin_plus"])

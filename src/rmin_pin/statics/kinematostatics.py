@@ -272,7 +272,33 @@ def determinant_python(G: np.ndarray) -> float:
 
 
 def _kernel(Jr: np.ndarray) -> np.ndarray:
-    """Oriented orthonormal basis of ker(Jr): det([Jr; Z^T]) > 0."""
+    """Oriented orthonormal basis of ker(Jr): det([Jr; Z^T]) > 0 (compiled,
+    :func:`rmin_pin.statics.det_kernel.oriented_kernel`; bitwise
+    :func:`kernel_basis_python`)."""
+    m, k = Jr.shape
+    if k <= m:
+        return np.zeros((k, 0))
+    try:
+        return _ORIENTED_KERNEL[0](Jr)
+    except np.linalg.LinAlgError:  # pragma: no cover - LAPACK failure
+        return kernel_basis_python(Jr)
+
+
+def _oriented_kernel(Jr: np.ndarray) -> np.ndarray:
+    """The first call: import the compiled kernel (numba) and use it from then on."""
+    from rmin_pin.statics.det_kernel import oriented_kernel
+
+    _ORIENTED_KERNEL[0] = oriented_kernel
+    return oriented_kernel(Jr)
+
+
+#: the function forming the oriented kernel basis (compiled on first use)
+_ORIENTED_KERNEL = [_oriented_kernel]
+
+
+def kernel_basis_python(Jr: np.ndarray) -> np.ndarray:
+    """:func:`_kernel` in Python: scipy's ``dgesdd`` and :func:`determinant` (the
+    reference of the compiled kernel)."""
     m, k = Jr.shape
     if k <= m:
         return np.zeros((k, 0))
