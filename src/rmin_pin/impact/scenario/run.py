@@ -341,10 +341,17 @@ def _result(setup, approach, s, ifmd: IFMD, face, pl, contact, log, t_end, energ
     duration = float(ts[k0 + off[0]] - t1) if off.size else float(ts[-1] - t1)
     rate = sensor_force_rate(ifmd, ys[window, 2 * n + 1])  # kh xi': Hermite resampling
     tf, ff = sensor_signal(ts[window] - t1, sensor[window], force_rate=rate)
-    qs = np.array([plant.tree_state(y)[0] for y in ys])
+    # the contact point's speed from the tree state of each step (its position is not
+    # needed: plant.point_velocity's velocity without its forward kinematics)
+    jacobian = plant.robot.point_jacobian
+    q_list, vi_list = [], []
+    for y in ys:
+        q, dq = plant.tree_state(y)
+        q_list.append(q)
+        vi_list.append(np.linalg.norm(jacobian(pl.target, q) @ dq))
+    qs, vi = np.array(q_list), np.array(vi_list)
     g_idx = setup.generalized_index()
     qg = qs[:, g_idx]
-    vi = np.array([np.linalg.norm(plant.point_velocity(pl.target, y)[1]) for y in ys])
     snap_k = int(np.argmin(np.abs(ts - (t1 + 0.1))))
     stride = max(1, ts.size // 200)
     # the contact of each fine step is in the log; off the foam (depth 0) it adds nothing
