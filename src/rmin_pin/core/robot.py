@@ -174,6 +174,10 @@ class Robot:
         #: the closures as Pinocchio's own vectors (``pin.constraintDynamics`` takes them)
         self.constraint_models = closure_constraint_models(
             self.model, sidecar["closures"], self._fid)
+        #: (frame1, frame2) ids of each closure, for closure_residual
+        self._closure_frames = tuple(
+            (self._fid[c["frame1"]], self._fid[c["frame2"]]) for c in sidecar["closures"]
+        )
         self.constraint_datas = constraint_datas(self.constraint_models)
 
     # ---------------------------------------------------------------- geometry
@@ -311,12 +315,12 @@ class Robot:
         """
         q = check_vector("q", q, self.nq)
         pin.framesForwardKinematics(self.model, self.data, q)
-        out = []
-        for c in self.sidecar["closures"]:
-            a = self.data.oMf[self._fid[c["frame1"]]].translation
-            b = self.data.oMf[self._fid[c["frame2"]]].translation
-            out.append((a - b)[list(_XZ)])
-        return np.concatenate(out)
+        oMf = self.data.oMf
+        out: list[float] = []
+        for f1, f2 in self._closure_frames:
+            a, b = oMf[f1].translation.tolist(), oMf[f2].translation.tolist()
+            out += (a[0] - b[0], a[2] - b[2])  # (x, z)
+        return np.array(out)
 
     def closure_jacobian(self, q: np.ndarray) -> np.ndarray:
         """Jacobian of :meth:`closure_residual` in tree coordinates (full row rank)."""
