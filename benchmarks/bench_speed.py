@@ -49,8 +49,16 @@ def _impact(config: str, mujoco_anchor: bool) -> dict:
     import numpy as np
 
     from rmin_pin.dynamics.constrained import ConstrainedTree
-    from rmin_pin.impact.scenario.plants import TreePlant
-    from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
+    try:  # impact/ in three rooms (issue 23); the base commit has the flat layout
+        from rmin_pin.impact.scenario.plants import TreePlant
+        from rmin_pin.impact.scenario.run import ImpactScenario, simulate_impact
+    except ImportError:
+        from rmin_pin.impact.plants import TreePlant  # type: ignore[no-redef]
+
+        from rmin_pin.impact.scenario import (  # type: ignore[no-redef]
+            ImpactScenario,
+            simulate_impact,
+        )
 
     s = ImpactScenario("rmin", config, "head", 1.0)
     if not mujoco_anchor:
