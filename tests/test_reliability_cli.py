@@ -491,7 +491,6 @@ def test_one_default_per_quantity_in_the_cli_and_the_library():
         ("track", "substeps"): lib(track, "substeps"),
         ("track", "t_before"): lib(track, "t_before"),
         ("track", "t_after"): lib(track, "t_after"),
-        ("impact", "config"): ImpactScenario.config,
         ("impact", "body"): ImpactScenario.body,
         ("impact", "orientation"): ImpactScenario.orientation,
         ("impact", "plant"): ImpactScenario.plant,
@@ -507,6 +506,9 @@ def test_one_default_per_quantity_in_the_cli_and_the_library():
     # speed and ramp too: the family's ImpactScenario.speed / .accel, a mechanism
     # configuration's own speed and accel (tests/test_mechanism_configurations_physics.py)
     assert _defaults("impact")["speed"] is None and _defaults("impact")["accel"] is None
+    # the configuration too: the family's ImpactScenario.config, a mechanism's Co or its
+    # first configuration (test_a_mechanism_impact_without_config_takes_a_configuration)
+    assert _defaults("impact")["config"] is None
     assert ImpactScenario.dt_contact == pytest.approx(5e-4, rel=1e-15)  # docs/impact.md
 
 
@@ -522,3 +524,18 @@ def test_help_shows_each_default_once():
             assert help_text.count("default") <= 1, (name, action.dest, help_text)
     gsm = " ".join(_commands()["gsm"].format_help().split())
     assert "payload mass at P [kg] (default: 0.0)" in gsm  # a zero default is still shown
+
+
+def test_a_mechanism_impact_without_config_takes_a_configuration(tmp_path, capsys):
+    """``rmin-pin impact --robot 3rrr`` (no Co) runs its first configuration, and the
+    family's default stays the library's ImpactScenario.config."""
+    import json
+
+    from rmin_pin.impact.scenario.setting import ImpactScenario
+    from rmin_pin.mechanism.builtins import three_rrr
+
+    assert main(["impact", "--robot", "3rrr", "--out", str(tmp_path / "m")]) == 0
+    first = three_rrr().configurations[0].name
+    assert json.loads((tmp_path / "m" / "impact.json").read_text())["config"] == first
+    capsys.readouterr()
+    assert ImpactScenario.config == "Co"

@@ -31,9 +31,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_mechanism_arguments(p)
     p.add_argument(
         "--config",
-        default="Co",
+        default=None,
         help=f"impact configuration: Table 4 ({', '.join(IMPACT_CONFIGURATIONS)}) or a "
-        "mechanism's (Mechanism.configurations, e.g. 3rrr: platform_out, distal_normal)",
+        "mechanism's (Mechanism.configurations, e.g. 3rrr: platform_out, distal_normal); "
+        "default Co, or a mechanism's first configuration when it has no Co",
     )
     p.add_argument(
         "--permissible",
@@ -140,10 +141,17 @@ def run_mechanism_impact(mm, args: argparse.Namespace) -> int:
     if args.plant != "tree" or args.model != "default":
         raise InputError("a mechanism's impact runs the default model on its tree plant "
                          "(--plant, --model)")
-    cfg = mm.mechanism.configuration(args.config)  # its defaults (an unknown name fails)
+    config = args.config
+    if config is None:
+        names = [c.name for c in mm.mechanism.configurations]
+        if not names:
+            raise InputError(f"mechanism {mm.name!r} has no impact configurations: add some "
+                             "to its YAML (rmin_pin.configurations)")
+        config = "Co" if "Co" in names else names[0]
+    cfg = mm.mechanism.configuration(config)  # its defaults (an unknown name fails)
     accel = (cfg.accel or MechanismImpactScenario.accel) if args.accel is None else args.accel
     scenario = MechanismImpactScenario(
-        mechanism=mm.mechanism, config=args.config, body=args.body,
+        mechanism=mm.mechanism, config=config, body=args.body,
         speed=cfg.speed if args.speed is None else args.speed, accel=accel,
         orientation=args.orientation, ifmd_overrides=tuple(_overrides(args)),
         detector_threshold=math.radians(args.detector_deg),
@@ -196,7 +204,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = ImpactScenario(
         **model,
         robot=design_from_args(args),
-        config=args.config,
+        config=ImpactScenario.config if args.config is None else args.config,
         body=args.body,
         speed=ImpactScenario.speed if args.speed is None else args.speed,
         orientation=args.orientation,
