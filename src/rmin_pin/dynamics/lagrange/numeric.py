@@ -60,6 +60,13 @@ __all__ = [
 # ---------------------------------------------------------------------------
 
 
+#: The structures the oracle has equations for: (links per leg, preload bar) -> model.
+_SYMBOLIC_MODELS: dict[tuple[tuple[int, ...], bool], Kind] = {
+    ((3, 3), True): "rmin",
+    ((2, 2), False): "fivebar",
+}
+
+
 def model_kind(params: RobotParameters) -> Kind:
     """``"rmin"`` (3 links per leg and a preload bar) or ``"fivebar"`` (2, none).
 
@@ -72,15 +79,15 @@ def model_kind(params: RobotParameters) -> Kind:
     """
     if not isinstance(params, RobotParameters):
         raise TypeError(f"params must be RobotParameters, got {type(params).__name__}")
-    n = [len(leg) for leg in params.legs]
-    if params.preload is not None and n == [3, 3]:
-        return "rmin"
-    if params.preload is None and n == [2, 2]:
-        return "fivebar"
-    raise InputError(
-        f"robot {params.name!r}: unsupported structure (links per leg {n}, "
-        f"preload {'yes' if params.preload is not None else 'no'})"
-    )
+    n = tuple(len(leg) for leg in params.legs)
+    bar = params.preload is not None
+    kind = _SYMBOLIC_MODELS.get((n, bar))
+    if kind is None:
+        raise InputError(
+            f"robot {params.name!r}: unsupported structure (links per leg {list(n)}, "
+            f"preload {'yes' if bar else 'no'})"
+        )
+    return kind
 
 
 def _parameter_values(params: RobotParameters) -> tuple[float, ...]:
