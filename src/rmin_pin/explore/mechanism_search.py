@@ -20,9 +20,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 from rmin_pin.errors import InputError, RMinError, extra
-from rmin_pin.executor import dask_client
 from rmin_pin.explore.baselines import mechanism_baselines, write_ratios
-from rmin_pin.explore.cluster import evaluate_on
 from rmin_pin.explore.mechanism_evaluation import (
     MECHANISM_METRICS,
     MechanismSettings,
@@ -35,6 +33,8 @@ from rmin_pin.explore.search import (
     Constraint,
     Objective,
     SearchResult,
+    lazy_evaluator,
+    nsga2_study,
     parse_constraint,
     parse_objective,
     tell_trial,
@@ -130,7 +130,7 @@ def search_mechanism(
         empty or refused range, bad trial counts.
     """
     with extra("study"):
-        import optuna
+        pass
 
     if source not in MECHANISM_NAMES:
         raise InputError(f"{source}: only a built-in generator ({', '.join(MECHANISM_NAMES)}) "
@@ -160,26 +160,14 @@ def search_mechanism(
                         "objectives": [o._asdict() for o in objs],
                         "constraints": [c._asdict() for c in cons],
                         "population": population, "seed": seed})  # fmt: skip
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    sampler = optuna.samplers.NSGAIISampler(population_size=population, seed=seed)
-    study = optuna.create_study(
-        directions=["maximize" if o.maximize else "minimize" for o in objs], sampler=sampler
-    )
+    study = nsga2_study(objs, population, seed)
     trials: list[dict] = []
     with contextlib.ExitStack() as stack:
         stack.enter_context(directory_lock(out))
         table = ResultTable(out, settings, study_key)
-        live = [client]
-
-        def run(designs: list[StudyDesign], label: str) -> None:
-            table.add_to_plan(d.design_hash for d in designs)
-            if all(d.design_hash in table for d in designs):
-                return
-            if live[0] is None:
-                live[0] = stack.enter_context(
-                    dask_client(scheduler, n_workers=n_workers, security=security)
-                )
-            evaluate_on(live[0], designs, table, progress, label, evaluate_mechanism_design)
+        run = lazy_evaluator(stack, table, client, scheduler=scheduler, n_workers=n_workers,
+                             security=security, progress=progress,
+                             task=evaluate_mechanism_design)  # fmt: skip
 
         if refs:
             run([b.design for b in refs], "search: baselines")

@@ -21,10 +21,10 @@ import contextlib
 import json
 import math
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple, cast
+from typing import TYPE_CHECKING, Any, NamedTuple, cast
 
 from rmin_pin.errors import ParameterError, extra
 from rmin_pin.executor import dask_client
@@ -47,6 +47,8 @@ __all__ = [
     "parse_constraint",
     "search",
     "tell_trial",
+    "nsga2_study",
+    "lazy_evaluator",
     "DEFAULT_OBJECTIVES",
 ]
 
@@ -213,26 +215,13 @@ def search(
     study_key = study_of("search", base, ranges=ranges, objectives=[o._asdict() for o in objs],
                          constraints=[c._asdict() for c in cons], population=population,
                          seed=seed)  # fmt: skip
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    sampler = optuna.samplers.NSGAIISampler(population_size=population, seed=seed)
-    study = optuna.create_study(
-        directions=["maximize" if o.maximize else "minimize" for o in objs], sampler=sampler
-    )
+    study = nsga2_study(objs, population, seed)
     trials: list[dict] = []
     with contextlib.ExitStack() as stack:
         stack.enter_context(directory_lock(out))  # before the first write: one run a folder
         table = ResultTable(out, settings, study_key)
-        live = [client]
-
-        def run(designs: list[RobotParameters], label: str) -> None:
-            table.add_to_plan(d.design_hash for d in designs)
-            if all(d.design_hash in table for d in designs):
-                return
-            if live[0] is None:
-                live[0] = stack.enter_context(
-                    dask_client(scheduler, n_workers=n_workers, security=security)
-                )
-            evaluate_on(live[0], designs, table, progress, label)
+        run = lazy_evaluator(stack, table, client, scheduler=scheduler, n_workers=n_workers,
+                             security=security, progress=progress)  # fmt: skip
 
         others = [*(reference_designs() if references else []), *baselines]
         if others:
@@ -265,6 +254,53 @@ def search(
         }, indent=1) + "\n")
         table.save()
     return SearchResult(table.frame(), ranges, objs, cons, trials, pareto)
+
+
+
+def nsga2_study(objectives: Sequence[Objective], population: int, seed: int):
+    """An Optuna study with the NSGA-II sampler (``population``, ``seed``), one direction
+    per objective (maximise or minimise), Optuna's logging quiet."""
+    with extra("study"):
+        import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    sampler = optuna.samplers.NSGAIISampler(population_size=population, seed=seed)
+    return optuna.create_study(
+        directions=["maximize" if o.maximize else "minimize" for o in objectives],
+        sampler=sampler,
+    )
+
+
+def lazy_evaluator(
+    stack: contextlib.ExitStack,
+    table: ResultTable,
+    client=None,
+    *,
+    scheduler: str | None = None,
+    n_workers: int | None = None,
+    security=None,
+    progress: bool = True,
+    task: Callable[[Any, Any], dict] | None = None,
+) -> Callable[[Sequence, str], None]:
+    """``run(designs, label)``: plan the designs in ``table`` and evaluate those without
+    a record on Dask (``task``: :func:`~rmin_pin.explore.cluster.evaluate_on`'s default,
+    the family's evaluation, unless given). The client is ``client``, else one opened on
+    ``stack`` at the first design to evaluate: a search whose every design is recorded
+    starts no cluster."""
+    live = [client]
+    extra_args = {} if task is None else {"task": task}
+
+    def run(designs: Sequence, label: str) -> None:
+        table.add_to_plan(d.design_hash for d in designs)
+        if all(d.design_hash in table for d in designs):
+            return
+        if live[0] is None:
+            live[0] = stack.enter_context(
+                dask_client(scheduler, n_workers=n_workers, security=security)
+            )
+        evaluate_on(live[0], designs, table, progress, label, **extra_args)
+
+    return run
 
 
 def tell_trial(study, trial, params, design, error, table, objs, cons) -> dict:
