@@ -27,6 +27,7 @@ from rmin_pin.explore.metrics import (
     workspace_metric,
 )
 from rmin_pin.explore.settings import CONFIGURATIONS, EvaluationSettings
+from rmin_pin.explore.timing import metric_timer
 from rmin_pin.mechanism.builtins import is_mechanism_source
 from rmin_pin.robots.keys import design_keys
 from rmin_pin.robots.parameters import RobotParameters
@@ -52,6 +53,8 @@ def design_columns(design: RobotParameters) -> dict:
     return out
 
 
+
+
 def evaluate_design(design: RobotParameters, settings: EvaluationSettings) -> dict:
     """The record of one design (module docstring); the task of a Dask worker.
 
@@ -67,12 +70,7 @@ def evaluate_design(design: RobotParameters, settings: EvaluationSettings) -> di
         "settings_hash": settings.settings_hash,
     }
     times: dict = {}
-
-    def timed(metric: str, fn, *args):
-        t0 = time.perf_counter()
-        value = fn(*args)
-        times[f"time.{metric}_s"] = time.perf_counter() - t0
-        return value
+    timed = metric_timer(times)
 
     if settings.has("workspace"):
         record |= timed("workspace", workspace_metric, robot, settings.resolution)

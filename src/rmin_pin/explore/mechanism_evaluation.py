@@ -28,6 +28,7 @@ from rmin_pin.explore.mechanism_metrics import (
     mechanism_safety_metric,
     mechanism_workspace_metric,
 )
+from rmin_pin.explore.timing import metric_timer
 from rmin_pin.mechanism.builtins import (
     MECHANISM_NAMES,
     builtin_mechanism,
@@ -203,12 +204,7 @@ def evaluate_mechanism_design(design: StudyDesign, settings: MechanismSettings) 
         "kind": design.kind,
     }
     times: dict = {}
-
-    def timed(metric: str, fn, *args):
-        t0 = time.perf_counter()
-        value = fn(*args)
-        times[f"time.{metric}_s"] = time.perf_counter() - t0
-        return value
+    timed = metric_timer(times)
 
     if settings.has("workspace"):
         record |= timed("workspace", mechanism_workspace_metric, mm, settings.resolution)
